@@ -154,6 +154,13 @@ paths:
           required: false
           description: -10..10, higher runs first; only admins may use > 0
           schema: {type: integer, minimum: -10, maximum: 10, default: 0}
+        - name: dry_run
+          in: query
+          required: false
+          description: |
+            1 or true: validate only. Runs every check of a submit that does not depend on the queue (spec,
+            stability report, cells quota, placeability) and answers 200 with the plan; nothing is stored.
+          schema: {type: string, enum: ["1", "true", "0", "false"], default: "0"}
       requestBody:
         required: true
         content:
@@ -168,7 +175,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
         "200":
-          description: Idempotent replay, the job made by the first submit
+          description: Idempotent replay, the job made by the first submit; or, with dry_run, the report (DryRun)
           headers:
             Location: {schema: {type: string}}
           content:

@@ -179,6 +179,22 @@ static msd_result reply_job(msd_req *r, unsigned status, msd_job *job, bool loca
   return msd_reply_response(r, status, resp);
 }
 
+/* The answer to a dry run: what the submit would have planned, without a job id. */
+static msd_result reply_dry_run(msd_req *r, const msd_job *job) {
+  json_t *o = json_object();
+  if (!o) return msd_problem(r, 500, "out-of-memory", "could not build the reply", NULL);
+  json_object_set_new(o, "dry_run", json_true());
+  json_object_set_new(o, "accepted", json_true());
+  json_object_set_new(o, "name", json_string(job->name));
+  json_object_set_new(o, "backend", json_string(job->backend));
+  json_object_set_new(o, "cells", json_integer(job->cells));
+  json_object_set_new(o, "bytes_total", json_integer((json_int_t)job->bytes_total));
+  if (job->plan) json_object_set(o, "plan", job->plan);
+  if (job->stability) json_object_set(o, "stability", job->stability);
+  if (job->lattice) json_object_set(o, "lattice", job->lattice);
+  return msd_reply_json(r, 200, o);
+}
+
 static bool valid_idem_key(const char *k) {
   size_t n = strlen(k);
   if (n == 0 || n > 128) return false;
@@ -279,6 +295,16 @@ msd_result msd_h_jobs_submit(msd_req *r) {
     return msd_problem(r, 400, "invalid-parameter", "priority must be an integer in [-10, 10]", NULL);
   if (priority > 0 && !r->who.admin)
     return msd_problem(r, 403, "priority-forbidden", "only an admin may submit with priority > 0", NULL);
+  /* ?dry_run=1: every check a submit makes that does not depend on the queue, then the report; nothing is
+   * stored and no job is made (docs/api.md) */
+  bool dry_run = false;
+  const char *pd = msd_query(r, "dry_run");
+  if (pd) {
+    if (!strcmp(pd, "1") || !strcmp(pd, "true"))
+      dry_run = true;
+    else if (strcmp(pd, "0") && strcmp(pd, "false"))
+      return msd_problem(r, 400, "invalid-parameter", "dry_run must be 1, true, 0 or false", NULL);
+  }
 
   msc_scene scene;
   json_t *errors = NULL;
@@ -326,6 +352,11 @@ msd_result msd_h_jobs_submit(msd_req *r) {
   if (!ok) {
     msd_job_free(job);
     return msd_problem(r, 422, "not-placeable", why, NULL);
+  }
+  if (dry_run) {
+    msd_result rc = reply_dry_run(r, job);
+    msd_job_free(job);
+    return rc;
   }
 
   pthread_mutex_lock(&ctx->mu);

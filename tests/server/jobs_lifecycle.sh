@@ -7,6 +7,20 @@ source "$(dirname "$0")/lib.sh"
 CHECK="$PY $HERE/check_stream.py"
 start_daemon d --data-dir "$WORK/data" --cpu-workers 1 --checkpoint-every 0
 
+# dry run: the report of a submit, nothing stored, no job made; bad values and unstable scenes as for a submit
+req POST "/v1/jobs?dry_run=1" --data-binary "@$HERE/tiny_drop.json"
+expect_code 200 "dry run"
+check "$(is "$(jget '"ok" if J["dry_run"] is True and J["accepted"] is True and "id" not in J and J["cells"] > 0 and "plan" in J and "stability" in J else "bad"')" ok)" \
+  "dry run reports plan and stability, no id"
+check "$([ -z "$(ls -A "$WORK/data/jobs" 2>/dev/null)" ] && echo ok)" "dry run stored nothing"
+req POST "/v1/jobs?dry_run=maybe" --data-binary "@$HERE/tiny_drop.json"
+expect_code 400 "dry_run=maybe"
+sed 's/"dx": 6.25e-5/"dx": 2.5e-4/' "$HERE/tiny_drop.json" >"$WORK/coarse.json"
+req POST "/v1/jobs?dry_run=true" --data-binary "@$WORK/coarse.json"
+expect_code 422 "dry run of an unstable scene"
+req GET /v1/jobs
+check "$(is "$(jget 'len(J["jobs"])')" 0)" "no job after dry runs"
+
 submit "$HERE/tiny_drop.json" -H 'Idempotency-Key: tiny-1'
 expect_code 201 "submit"
 loc=$(header Location)

@@ -65,6 +65,9 @@ class Suite:
         raise AssertionError("listing without a token succeeded")
 
     def test_submit(self):
+        report = self.c.validate(SPEC_PATH)
+        check(report.get("dry_run") is True and "id" not in report, f"validate made a job: {report}")
+        check(report["cells"] > 0 and "plan" in report, f"validate lacks the plan: {report}")
         job = self.c.submit(SPEC_PATH, idempotency_key="clients-tiny-1")
         for key in ("id", "state", "owner", "created_at"):
             check(key in job, f"job object lacks {key}: {job}")

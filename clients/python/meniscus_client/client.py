@@ -76,17 +76,15 @@ class Client:
         """Submits a job spec: a dict, a JSON string, or a path to a JSON file. Returns the job object
         (the server answers 201 with Location). A bad spec raises MeniscusError whose ``errors`` list
         the JSON pointer and message of every rejected field."""
-        if isinstance(spec, dict):
-            body = json.dumps(spec).encode()
-        elif isinstance(spec, (bytes, bytearray)):
-            body = bytes(spec)
-        elif isinstance(spec, str) and spec.lstrip().startswith("{"):
-            body = spec.encode()
-        else:
-            with open(spec, "rb") as f:
-                body = f.read()
+        body = _spec_body(spec)
         headers = {"Idempotency-Key": idempotency_key} if idempotency_key else None
         return self._json("POST", "/v1/jobs", body, headers)
+
+    def validate(self, spec):
+        """Dry run of a submit (``POST /v1/jobs?dry_run=1``): the plan, stability report and lattice the
+        job would get, with nothing stored. A spec that a submit would refuse raises MeniscusError."""
+        body = _spec_body(spec)
+        return self._json("POST", "/v1/jobs", body, query={"dry_run": "1"})
 
     def status(self, job_id):
         """The job object: state, stage, step, progress (0-1), eta_s, mlups, device, plan, stability."""
@@ -257,6 +255,18 @@ class Client:
     def health(self):
         with self._open("GET", "/healthz") as r:
             return r.read().decode()
+
+
+def _spec_body(spec):
+    """The request body for a job spec given as a dict, JSON text or bytes, or a path to a JSON file."""
+    if isinstance(spec, dict):
+        return json.dumps(spec).encode()
+    if isinstance(spec, (bytes, bytearray)):
+        return bytes(spec)
+    if isinstance(spec, str) and spec.lstrip().startswith("{"):
+        return spec.encode()
+    with open(spec, "rb") as f:
+        return f.read()
 
 
 def _q(job_id):
