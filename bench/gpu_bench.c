@@ -3,7 +3,11 @@
  * grains; the device's copy bandwidth measured in the same run (cudaMemcpy D2D, bytes read + written); the
  * bytes per cell per step counted from the kernels; achieved bandwidth over the copy bandwidth; memory per
  * cell. Prints a table and, with --markdown FILE, appends the rows to FILE (bench/RESULTS.md format).
- *   gpu_bench [--markdown FILE] [--commit ID] [--sizes 128,256,512] [--grains 3000] */
+ * Bytes per lattice cell weight fluid cells by the full count and solid cells by their map bytes. Also: the
+ * 128 x 1 launch shape (the default is 32 x 4) and the link-force option at 256^3 (unless --no-variants), and
+ * per case the time of gather, ghosts + halo and sweep per step (device events). gpu_bench [--markdown FILE]
+ * [--commit ID] [--sizes 128,256,512] [--grains 3000] [--no-variants]
+ *             [--only-grains] */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -69,15 +73,18 @@ static int place_grains(int n, int count, double r, msc_solid_sphere *s) {
 }
 
 typedef struct result {
-  int n, grains, two_phase;
+  int n, grains, two_phase, rows, link;
   double glups, bytes_cell, mem_cell, gbs, ratio, solid_fraction;
+  double ms_gather, ms_ghosts, ms_sweep; /* per step, from msc_cuda_step_breakdown */
   long steps;
 } result;
 
-static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase, double free_bytes,
-                    result *res) {
+/* rows: block rows of the per-cell kernels (1 or 4); link: the density-weighting link-force option */
+static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase, int rows, int link,
+                    double free_bytes, result *res) {
   msc_lattice_params l;
   lattice(&l, n);
+  l.density_link_force = link && two_phase;
   if (!two_phase) l.n_fluids = 1, l.rho_gas_lat = 1.0;
   msc_plan p;
   memset(&p, 0, sizeof p);
@@ -90,9 +97,9 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
   const size_t cells = (size_t)n * n * n;
   p.cells = cells;
   const double need =
-      (double)cells * (2 * 19 * 8 + (two_phase ? 2 * 7 * 8 + 8 : 0) + (grains ? 5 : 0)) * 1.02;
+      (double)cells * (2 * 19 * 8 + (two_phase ? 2 * 7 * 8 + 8 : 0) + (grains ? 9 : 0)) * 1.02;
   memset(res, 0, sizeof *res);
-  res->n = n, res->grains = grains, res->two_phase = two_phase;
+  res->n = n, res->grains = grains, res->two_phase = two_phase, res->link = l.density_link_force;
   if (need > 0.92 * free_bytes) {
     printf("%4d^3 %5d grains: skipped, needs %.1f GiB of %.1f GiB free\n", n, grains, need / 1073741824.0,
            free_bytes / 1073741824.0);
@@ -104,6 +111,7 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
     printf("%4d^3: create failed: %s\n", n, err.message);
     return -1;
   }
+  res->rows = msc_cuda_set_block_rows(b, rows);
   msc_solid_sphere *sp = grains ? calloc((size_t)grains, sizeof *sp) : NULL;
   int placed = grains ? place_grains(n, grains, n / 40.0, sp) : 0;
   msc_solids sol;
@@ -145,9 +153,15 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
   }
   free(f);
   if (!r.finite) printf("%4d^3: WARNING: non-finite state after the benchmark\n", n);
+  double ms[3];
+  if (msc_cuda_step_breakdown(b, steps < 40 ? steps : 40, ms, &err)) goto out;
+  res->ms_gather = ms[0], res->ms_ghosts = ms[1], res->ms_sweep = ms[2];
   res->steps = steps;
   res->glups = (double)cells * steps / med / 1e9;
-  res->bytes_cell = (double)msc_cuda_bytes_per_cell_step(b);
+  /* per lattice cell: fluid cells move the full count, solid cells only their map bytes */
+  const double sf = 1.0 - r.volume_fluid / (double)cells;
+  res->bytes_cell = (1.0 - sf) * (double)msc_cuda_bytes_per_cell_step(b) +
+                    sf * (double)msc_cuda_bytes_per_solid_cell_step(b);
   res->mem_cell = (double)msc_cuda_bytes_per_cell_memory(b);
   res->gbs = res->glups * res->bytes_cell;
   res->solid_fraction = 1.0 - r.volume_fluid / (double)cells;
@@ -163,12 +177,16 @@ out:
 
 int main(int argc, char **argv) {
   const char *md = NULL, *commit = "unknown";
-  int sizes[3] = {128, 256, 512}, nsizes = 3, grains = 3000;
+  int sizes[3] = {128, 256, 512}, nsizes = 3, grains = 3000, variants = 1, only_grains = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--markdown") && i + 1 < argc)
       md = argv[++i];
     else if (!strcmp(argv[i], "--commit") && i + 1 < argc)
       commit = argv[++i];
+    else if (!strcmp(argv[i], "--no-variants"))
+      variants = 0;
+    else if (!strcmp(argv[i], "--only-grains"))
+      only_grains = 1;
     else if (!strcmp(argv[i], "--grains") && i + 1 < argc)
       grains = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
@@ -192,24 +210,35 @@ int main(int argc, char **argv) {
   printf(
       "device: %s (%.1f GiB)\ncopy bandwidth (cudaMemcpy D2D 2 GiB, read+write, median of 21): %.1f GB/s\n",
       dev[0].name, dev[0].memory_total / 1073741824.0, copy_gbs);
-  result res[16];
+  result res[32];
   int nres = 0;
   for (int i = 0; i < nsizes; i++)
-    for (int g = 0; g < 2; g++) {
+    for (int g = only_grains; g < 2; g++) {
       msc_cuda_devices(dev, 1);
-      if (run_case(ops, sizes[i], g ? grains : 0, 1, (double)dev[0].memory_free, &res[nres]) == 0) nres++;
+      if (run_case(ops, sizes[i], g ? grains : 0, 1, 4, 0, (double)dev[0].memory_free, &res[nres]) == 0)
+        nres++;
     }
   msc_cuda_devices(dev, 1);
-  if (run_case(ops, 256, 0, 0, (double)dev[0].memory_free, &res[nres]) == 0)
+  if (!only_grains && run_case(ops, 256, 0, 0, 4, 0, (double)dev[0].memory_free, &res[nres]) == 0)
     nres++; /* one fluid, reference */
-  printf("\n%-8s %-10s %6s %7s %8s %9s %9s %9s %8s %8s\n", "size", "phases", "grains", "solid", "GLUPS",
-         "B/cell", "GB/s", "copy GB/s", "ratio", "mem B/c");
+  if (variants && !only_grains) {
+    /* launch shape of rows of 128 (the default is 32 x 4 tiles) and the link-force option */
+    const int vs[4][4] = {{256, 0, 1, 0}, {256, 1, 1, 0}, {256, 0, 4, 1}, {256, 1, 4, 1}};
+    for (int i = 0; i < 4; i++) {
+      msc_cuda_devices(dev, 1);
+      if (run_case(ops, vs[i][0], vs[i][1] ? grains : 0, 1, vs[i][2], vs[i][3], (double)dev[0].memory_free,
+                   &res[nres]) == 0)
+        nres++;
+    }
+  }
+  printf("\n%-8s %-6s %6s %7s %4s %4s %8s %7s %8s %7s %7s %7s %7s %8s\n", "size", "phases", "grains", "solid",
+         "rows", "link", "GLUPS", "B/cell", "GB/s", "ratio", "mem B/c", "gath ms", "ghst ms", "sweep ms");
   for (int i = 0; i < nres; i++) {
     result *r = &res[i];
     r->ratio = r->gbs / copy_gbs;
-    printf("%4d^3   %-10s %6d %6.1f%% %8.3f %9.0f %9.1f %9.1f %8.3f %8.0f\n", r->n,
-           r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->glups, r->bytes_cell, r->gbs,
-           copy_gbs, r->ratio, r->mem_cell);
+    printf("%4d^3   %-6s %6d %6.1f%% %4d %4d %8.3f %7.0f %8.1f %7.3f %7.0f %7.3f %7.3f %8.3f\n", r->n,
+           r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows, r->link, r->glups,
+           r->bytes_cell, r->gbs, r->ratio, r->mem_cell, r->ms_gather, r->ms_ghosts, r->ms_sweep);
   }
   if (md) {
     FILE *f = fopen(md, "a");
@@ -225,14 +254,18 @@ int main(int argc, char **argv) {
             "Copy bandwidth (cudaMemcpy D2D, 2 GiB, read + write, median of 21): %.1f GB/s. Streaming: A/B "
             "pull buffers, double precision, D3Q19 + D3Q7, MRT.\n\n",
             copy_gbs);
-    fprintf(f,
-            "| size | phases | grains | solid | GLUPS | bytes/cell/step (counted) | GB/s | ratio to copy | "
-            "memory bytes/cell |\n|---|---|---|---|---|---|---|---|---|\n");
+    fprintf(
+        f, "| size | phases | grains | solid | block rows | link force | GLUPS | bytes/cell/step (counted) | "
+           "GB/s | ratio to copy | memory bytes/cell | gather / ghosts+halo / sweep ms per step |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < nres; i++) {
       result *r = &res[i];
-      fprintf(f, "| %d^3 | %s | %d | %.1f %% | %.3f | %.0f | %.1f | %.3f | %.0f |\n", r->n,
-              r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->glups, r->bytes_cell,
-              r->gbs, r->ratio, r->mem_cell);
+      fprintf(
+          f,
+          "| %d^3 | %s | %d | %.1f %% | %d | %s | %.3f | %.0f | %.1f | %.3f | %.0f | %.3f / %.3f / %.3f |\n",
+          r->n, r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows,
+          r->link ? "on" : "off", r->glups, r->bytes_cell, r->gbs, r->ratio, r->mem_cell, r->ms_gather,
+          r->ms_ghosts, r->ms_sweep);
     }
     fclose(f);
   }

@@ -14,6 +14,7 @@
 #include "meniscus/backend.h"
 #include "meniscus/run.h"
 #include "meniscus/scene.h"
+#include "mpi_job.h" /* added (mpi, issue 10) */
 #include "util.h"
 
 #define MSD_GRAIN_ARRAYS_MAX 64 /* per-grain vectors are streamed for at most this many grains */
@@ -274,8 +275,19 @@ static void run_job(msd_worker *w, msd_job *job) {
   msc_run_status status = MSC_RUN_FAILED;
   msc_error err;
   msc_error_clear(&err);
-  int rc = msc_run_execute(&scene, &opt, &status, &err);
-  msc_scene_free(&scene);
+  int rc;
+  const int ranks = scene.ranks;
+  if (ranks > 1) { /* added (mpi, issue 10): an MPI job of its own processes (mpi_job.c) */
+    msc_scene_free(&scene);
+    rc = msd_mpi_run(ctx, job, ranks, &opt.cb, &status, err.message, sizeof err.message);
+    /* stopped by the daemon: queued again, from the start (no multi-rank checkpoints yet) */
+    if (rc == 0 && status == MSC_RUN_CANCELLED && !atomic_load(&job->cancel_now) &&
+        atomic_load(&ctx->stopping))
+      status = MSC_RUN_SUSPENDED;
+  } else {
+    rc = msc_run_execute(&scene, &opt, &status, &err);
+    msc_scene_free(&scene);
+  }
 
   pthread_mutex_lock(&job->mu);
   long step = job->step;

@@ -28,11 +28,13 @@ msc_cu_view msc_cu_make_view(const msc_cu *b) {
   v.hs = b->two_phase ? b->h[b->cur] : NULL;
   v.phi = b->phi;
   v.kind = b->kind;
+  v.mask = b->mask;
   v.owner = b->owner;
   v.spheres = b->spheres;
   v.ns = b->n_spheres;
   v.planes = b->planes;
   v.np = b->n_planes;
+  v.moving = b->moving;
   v.mrt = l->collision == MSC_COLLISION_MRT;
   /* the CPU's msc_kparams_make, term by term */
   const bool two = b->two_phase;
@@ -48,6 +50,7 @@ msc_cu_view msc_cu_make_view(const msc_cu *b) {
   k->inv_mu_l = 1.0 / k->mu_l;
   k->inv_mu_g = 1.0 / k->mu_g;
   k->harmonic = l->viscosity_interpolation == MSC_VISC_HARMONIC;
+  k->link_force = two && l->density_link_force != 0;
   k->omega_phase = two ? 1.0 / l->tau_phase : 0.0;
   k->tau_phase_m_half = two ? l->tau_phase - 0.5 : 0.0;
   k->four_over_w = two ? 4.0 / l->width_lat : 0.0;
@@ -68,9 +71,10 @@ static void cu_destroy(msc_backend *b) {
   if (!b) return;
   cudaSetDevice(b->device);
   /* errors while tearing down cannot be reported (destroy returns nothing); every pointer is freed anyway */
-  void *ptrs[] = {b->g[0],      b->g[1],    b->h[0],       b->h[1],       b->phi,       b->kind,
-                  b->owner,     b->spheres, b->planes,     b->sphere_cos, b->plane_cos, b->ghosts,
-                  b->link_cell, b->link_a,  b->link_start, b->sphere_out, b->partial,   b->counter};
+  void *ptrs[] = {b->g[0],       b->g[1],       b->h[0],      b->h[1],      b->phi,
+                  b->kind,       b->mask,       b->owner,     b->spheres,   b->planes,
+                  b->sphere_cos, b->plane_cos,  b->ghost_buf, b->link_cell, b->link_a,
+                  b->link_start, b->sphere_out, b->partial,   b->counter};
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
     if (ptrs[i]) cudaFree(ptrs[i]);
   if (b->stream) cudaStreamDestroy(b->stream);
@@ -117,6 +121,8 @@ static int cu_create_inner(msc_cu *b, const msc_lattice_params *lat, const msc_p
     if (alloc(b, (void **)&b->owner, n * sizeof *b->owner, "solid owners", err)) return -1;
     MSC_CU(cudaMemsetAsync(b->kind, 0, n, b->stream));
     MSC_CU(cudaMemsetAsync(b->owner, 0xff, n * sizeof *b->owner, b->stream)); /* -1: fluid */
+    if (alloc(b, (void **)&b->mask, n * sizeof *b->mask, "solid link mask", err)) return -1;
+    if (msc_cu_build_mask(b, err)) return -1; /* the wall faces' links, before any set_solids */
   }
   if (alloc(b, (void **)&b->partial, (MSC_CU_RED_BLOCKS + 1) * MSC_CU_RED_SLOTS * sizeof(double),
             "reductions", err))
@@ -164,6 +170,7 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
   b->qp = qp;
   b->two_phase = two;
   b->rho_ref = lat->rho_liquid_lat;
+  b->block_y = 4; /* 32 x 4 tiles: measured faster than rows of 128 (bench/RESULTS.md, 2026-12-12) */
   e = cudaSetDevice(device_index);
   if (e != cudaSuccess) {
     free(b);
@@ -250,7 +257,7 @@ static int cu_init_fields(msc_backend *b, const double *phi, const double *press
                      ? b->lat.rho_gas_lat + phisum / cells * (b->lat.rho_liquid_lat - b->lat.rho_gas_lat)
                      : b->lat.rho_liquid_lat;
     MSC_CU(cudaMemcpyAsync(d_phi, phi, n * sizeof *phi, cudaMemcpyHostToDevice, b->stream));
-    int bx;
+    dim3 bx;
     const dim3 grid = msc_cu_cell_grid(b, &bx);
     scatter_phi_kernel<<<grid, bx, 0, b->stream>>>(msc_cu_make_view(b), d_phi);
     MSC_CU_LAUNCHED("scatter_phi");
@@ -264,7 +271,7 @@ static int cu_init_fields(msc_backend *b, const double *phi, const double *press
   const double tpm = b->two_phase ? b->lat.tau_phase - 0.5 : 0,
                fw = b->two_phase ? 4.0 / b->lat.width_lat : 0;
   const double *dp = pressure ? d_p : NULL;
-  int bx;
+  dim3 bx;
   const dim3 grid = msc_cu_cell_grid(b, &bx);
   const int qp = b->two_phase ? b->qp : 0;
   const double rl = b->lat.rho_liquid_lat;
@@ -398,10 +405,54 @@ extern "C" size_t msc_cuda_bytes_per_cell_step(const msc_backend *b) {
   return bytes;
 }
 
+extern "C" size_t msc_cuda_bytes_per_solid_cell_step(const msc_backend *b) {
+  /* a solid cell: its map byte is read by the sweep and (two fluids) the gather, nothing else */
+  return b->kind ? (b->two_phase ? 2 : 1) : 0;
+}
+
+extern "C" int msc_cuda_set_block_rows(msc_backend *b, int rows) {
+  b->block_y = rows == 4 ? 4 : 1;
+  return b->block_y;
+}
+
+/* Times the parts of a step with device events (gather, ghosts and halo, sweep), ms per step, median-free
+ * mean over nsteps steps. For the benchmark: where the time of a step goes. */
+extern "C" int msc_cuda_step_breakdown(msc_backend *b, long nsteps, double ms[3], msc_error *err) {
+  MSC_CU(cudaSetDevice(b->device));
+  cudaEvent_t ev[4];
+  for (int i = 0; i < 4; i++) MSC_CU(cudaEventCreate(&ev[i]));
+  double acc[3] = {0, 0, 0};
+  int rc = 0;
+  for (long s = 0; s < nsteps && !rc; s++) {
+    cudaEventRecord(ev[0], b->stream);
+    if (b->two_phase && !b->phi_fresh) rc = msc_cu_gather_phi(b, err);
+    cudaEventRecord(ev[1], b->stream);
+    if (!rc && b->two_phase) rc = msc_cu_fill_ghosts(b, err);
+    b->phi_fresh = b->two_phase;
+    cudaEventRecord(ev[2], b->stream);
+    if (!rc) rc = msc_cu_sweep(b, err);
+    cudaEventRecord(ev[3], b->stream);
+    b->phi_fresh = false;
+    b->step++;
+    if (!rc) {
+      const cudaError_t e = cudaEventSynchronize(ev[3]);
+      if (e != cudaSuccess) rc = msc_cu_fail(err, e, "step breakdown", __FILE__, __LINE__);
+    }
+    for (int i = 0; i < 3 && !rc; i++) {
+      float f = 0;
+      cudaEventElapsedTime(&f, ev[i], ev[i + 1]);
+      acc[i] += f;
+    }
+  }
+  for (int i = 0; i < 4; i++) cudaEventDestroy(ev[i]);
+  for (int i = 0; i < 3; i++) ms[i] = nsteps > 0 ? acc[i] / (double)nsteps : 0;
+  return rc;
+}
+
 extern "C" size_t msc_cuda_bytes_per_cell_memory(const msc_backend *b) {
   const size_t d = sizeof(double);
   size_t bytes = 2 * (size_t)b->q * d;
-  if (b->two_phase) bytes += 2 * (size_t)b->qp * d + d; /* + the halo of phi, a surface term */
-  if (b->kind) bytes += 1 + sizeof(int32_t);
+  if (b->two_phase) bytes += 2 * (size_t)b->qp * d + d;         /* + the halo of phi, a surface term */
+  if (b->kind) bytes += 1 + sizeof(int32_t) + sizeof(uint32_t); /* map, owner, link mask */
   return bytes;
 }

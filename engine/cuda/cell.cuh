@@ -43,19 +43,69 @@ MSC_DEV void cu_wall_velocity(const msc_cu_view &v, int owner, const double xb[3
   }
 }
 
-/* Pulls the Q populations arriving at fluid cell c. fast: interior cell with no solid among its 26
- * neighbours (plain offsets); otherwise periodic wrap, halfway bounce-back at wall faces and at solid cells,
- * with the moving-wall correction 2 w_a e_a.u_w / cs2 for hydro populations. */
-template <int Q, bool HYDRO, bool FAST>
+/* How a cell pulls: FAST interior cell with no solid and no wall among its 26 neighbours (plain offsets);
+ * WRAP periodic wrap and wall faces, solids looked up in the solid map (cells at the domain faces without
+ * solids, and the per-record kernels); MASK the links to solid or wall cells read from the cell's link mask
+ * (the sweep and gather with solids: one coalesced 4-byte load, then Q independent population loads, instead
+ * of a solid-map load and a branch before each population load). */
+enum { CU_PULL_FAST = 0, CU_PULL_WRAP = 1, CU_PULL_MASK = 2 };
+
+/* D3Q27 index of direction a of set Q: D3Q7 and D3Q19 are prefixes of D3Q27, D3Q15's corners are 19..26 */
+MSC_DEV int lat_idx27(const int Q, int a) {
+  return Q == 15 && a >= 7 ? a + 12 : a;
+}
+
+/* the moving-wall term 2 w_a e_a.u_w / cs2 of a bounce-back from solid cell s (docs/model.md section 5) */
+template <int Q>
+MSC_DEV double cu_moving_wall_term(const msc_cu_view &v, size_t s, int a, int x, int y, int z) {
+  const int ex = lat_e(Q, a, 0), ey = lat_e(Q, a, 1), ez = lat_e(Q, a, 2);
+  const double xb[3] = {x + 0.5 - 0.5 * ex, y + 0.5 - 0.5 * ey, z + 0.5 - 0.5 * ez};
+  double uw[3];
+  cu_wall_velocity(v, v.owner[s], xb, uw);
+  return 2.0 * lat_w(Q, a) * (ex * uw[0] + ey * uw[1] + ez * uw[2]) / lat_cs2(Q);
+}
+
+/* Pulls the Q populations arriving at fluid cell c: periodic wrap, halfway bounce-back at wall faces and at
+ * solid cells, with the moving-wall correction for hydro populations (the CPU's pull_slow). With fixed bodies
+ * (v.moving == 0) the correction is exactly +0 and is skipped. */
+template <int Q, bool HYDRO, int MODE>
 MSC_DEV void cu_pull(const msc_cu_view &v, const double *__restrict__ src, size_t c, int x, int y, int z,
                      double *f) {
   const size_t n = v.n;
-  if constexpr (FAST) {
+  if constexpr (MODE == CU_PULL_FAST) {
     const ptrdiff_t sy = v.nx, sz = (ptrdiff_t)v.nx * v.ny;
 #pragma unroll
     for (int a = 0; a < Q; a++) {
       const ptrdiff_t off = lat_e(Q, a, 0) + lat_e(Q, a, 1) * sy + lat_e(Q, a, 2) * sz;
       f[a] = __ldg(&src[(size_t)a * n + (size_t)((ptrdiff_t)c - off)]);
+    }
+  } else if constexpr (MODE == CU_PULL_MASK) {
+    const uint32_t m = v.mask[c];
+    size_t idx[Q];
+#pragma unroll
+    for (int a = 0; a < Q; a++) {
+      if ((m >> lat_idx27(Q, a)) & 1u) {
+        idx[a] = (size_t)lat_opp(a) * n + c;
+      } else {
+        const int sx = cu_wrap(v, 0, x - lat_e(Q, a, 0)), sy = cu_wrap(v, 1, y - lat_e(Q, a, 1)),
+                  sz = cu_wrap(v, 2, z - lat_e(Q, a, 2));
+        idx[a] = (size_t)a * n + (size_t)sx + (size_t)v.nx * ((size_t)sy + (size_t)v.ny * (size_t)sz);
+      }
+    }
+#pragma unroll
+    for (int a = 0; a < Q; a++) f[a] = __ldg(&src[idx[a]]);
+    if constexpr (HYDRO) {
+      if (v.moving && m) {
+#pragma unroll
+        for (int a = 1; a < Q; a++) {
+          if (!((m >> lat_idx27(Q, a)) & 1u)) continue;
+          const int sx = cu_wrap(v, 0, x - lat_e(Q, a, 0)), sy = cu_wrap(v, 1, y - lat_e(Q, a, 1)),
+                    sz = cu_wrap(v, 2, z - lat_e(Q, a, 2));
+          if (sx < 0 || sy < 0 || sz < 0) continue; /* a wall face: static */
+          const size_t s = (size_t)sx + (size_t)v.nx * ((size_t)sy + (size_t)v.ny * (size_t)sz);
+          f[a] += cu_moving_wall_term<Q>(v, s, a, x, y, z);
+        }
+      }
     }
   } else {
 #pragma unroll
@@ -71,10 +121,7 @@ MSC_DEV void cu_pull(const msc_cu_view &v, const double *__restrict__ src, size_
       if (v.kind && v.kind[s] == MSC_CELL_SOLID) {
         double val = src[(size_t)ao * n + c];
         if constexpr (HYDRO) {
-          const double xb[3] = {x + 0.5 - 0.5 * ex, y + 0.5 - 0.5 * ey, z + 0.5 - 0.5 * ez};
-          double uw[3];
-          cu_wall_velocity(v, v.owner[s], xb, uw);
-          val += 2.0 * lat_w(Q, a) * (ex * uw[0] + ey * uw[1] + ez * uw[2]) / lat_cs2(Q);
+          if (v.moving) val += cu_moving_wall_term<Q>(v, s, a, x, y, z);
         }
         f[a] = val;
       } else {
@@ -140,9 +187,13 @@ MSC_DEV void cu_hydro_moments(const msc_cu_kparams &k, const double *g, double p
     const double mu_visc =
         k.harmonic ? 1.0 / ((1.0 - pc) * k.inv_mu_g + pc * k.inv_mu_l) : k.mu_g + pc * (k.mu_l - k.mu_g);
     nu = mu_visc / rho;
+    /* F0 = F_s + F_b + F_ext (+ F_p unless the link force, added by cu_forces_moments, is on) */
     for (int d = 0; d < 3; d++) {
-      gr[d] = k.drho * grad[d];
-      F0[d] = mu * grad[d] - p * cs2 * gr[d] + (rho - k.rho_ref) * k.grav[d] + k.fext[d];
+      F0[d] = mu * grad[d] + (rho - k.rho_ref) * k.grav[d] + k.fext[d];
+      if (!k.link_force) {
+        gr[d] = k.drho * grad[d];
+        F0[d] -= p * cs2 * gr[d];
+      }
     }
   } else {
     rho = k.rho_g;
@@ -154,7 +205,7 @@ MSC_DEV void cu_hydro_moments(const msc_cu_kparams &k, const double *g, double p
   const double h2r = 0.5 / rho;
   double u[3] = {j[0] + F0[0] * h2r, j[1] + F0[1] * h2r, j[2] + F0[2] * h2r};
   double F[3] = {F0[0], F0[1], F0[2]};
-  if constexpr (TWO) {
+  if (TWO && !k.link_force) {
     /* viscous correction F_mu = -((tau - 1/2)/tau) Pi_neq . grad rho, with u not yet including it */
     const double pn[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1],
                           m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
@@ -224,6 +275,119 @@ MSC_DEV void cu_hydro_collide(bool mrt, const double *g, const cu_cell_state &s,
   }
 }
 
+/* Adds a force to a cell state: F += Fl, u += Fl / (2 rho), Pi_neq = m2 - m2eq(u) follows u (the CPU's
+ * add_force). */
+MSC_DEV void cu_add_force(cu_cell_state *s, const double Fl[3]) {
+  const double h2r = 0.5 / s->rho;
+  double u[3];
+  for (int d = 0; d < 3; d++) u[d] = s->u[d] + Fl[d] * h2r;
+  s->pneq[0] += s->u[0] * s->u[0] - u[0] * u[0];
+  s->pneq[1] += s->u[1] * s->u[1] - u[1] * u[1];
+  s->pneq[2] += s->u[2] * s->u[2] - u[2] * u[2];
+  s->pneq[3] += s->u[0] * s->u[1] - u[0] * u[1];
+  s->pneq[4] += s->u[0] * s->u[2] - u[0] * u[2];
+  s->pneq[5] += s->u[1] * s->u[2] - u[1] * u[2];
+  for (int d = 0; d < 3; d++) {
+    s->u[d] = u[d];
+    s->F[d] += Fl[d];
+  }
+}
+
+/* Density jumps of the links of a two-phase cell, dphi[a] = phi(x + e_a) - phi(x), 0 on links to solid
+ * cells or beyond wall faces (the CPU's link_dphi). Returns sum |dphi|. */
+template <int Q, int MODE>
+MSC_DEV double cu_link_dphi(const msc_cu_view &v, size_t pc, size_t c, int x, int y, int z, double *dphi) {
+  const double *__restrict__ phi = v.phi;
+  const double p0 = __ldg(&phi[pc]);
+  uint32_t m = 0;
+  if constexpr (MODE == CU_PULL_MASK) m = v.mask[c];
+  double sum = 0;
+  dphi[0] = 0;
+#pragma unroll
+  for (int a = 1; a < Q; a++) {
+    const int ex = lat_e(Q, a, 0), ey = lat_e(Q, a, 1), ez = lat_e(Q, a, 2);
+    if constexpr (MODE == CU_PULL_MASK) {
+      /* x + e_a is x - e_opp(a) */
+      if ((m >> lat_idx27(Q, lat_opp(a))) & 1u) {
+        dphi[a] = 0;
+        continue;
+      }
+    } else if constexpr (MODE == CU_PULL_WRAP) {
+      const int sx = cu_wrap(v, 0, x + ex), sy = cu_wrap(v, 1, y + ey), sz = cu_wrap(v, 2, z + ez);
+      if (sx < 0 || sy < 0 || sz < 0 ||
+          (v.kind &&
+           v.kind[(size_t)sx + (size_t)v.nx * ((size_t)sy + (size_t)v.ny * (size_t)sz)] == MSC_CELL_SOLID)) {
+        dphi[a] = 0;
+        continue;
+      }
+    }
+    const ptrdiff_t off = ex + ey * (ptrdiff_t)v.spx + ez * (ptrdiff_t)v.spy;
+    dphi[a] = __ldg(&phi[(size_t)((ptrdiff_t)pc + off)]) - p0;
+    sum += fabs(dphi[a]);
+  }
+  return sum;
+}
+
+/* Moments, forces and (option) the density-weighting link force of one cell, docs/model.md section 3.1: the
+ * CPU's cell_forces_moments, operation by operation. LINK = false compiles the link force out (the plan has
+ * it off); with LINK = true it is applied when k.link_force is set. */
+template <int Q, bool TWO, bool LINK, int MODE>
+MSC_DEV void cu_forces_moments(const msc_cu_view &v, const double *g, size_t pc, size_t c, int x, int y,
+                               int z, double phi, const double grad[3], double lap, cu_cell_state *s) {
+  cu_hydro_moments<Q, TWO>(v.k, g, phi, grad, lap, s);
+  if constexpr (TWO && LINK) {
+    if (!v.k.link_force) return;
+    double dphi[Q];
+    if (cu_link_dphi<Q, MODE>(v, pc, c, x, y, z, dphi) < 1e-12) return;
+    double gst[Q];
+    cu_hydro_collide<Q>(v.mrt, g, *s, [&](int a, double val) { gst[a] = val; });
+    const double fu = (1.0 - 0.5 * s->omega) * 0.5 / s->rho;
+    const double ut[3] = {s->u[0] + fu * s->F[0], s->u[1] + fu * s->F[1], s->u[2] + fu * s->F[2]};
+    /* f0; T_ij = sum w dphi e_i e_j (3 + 9 e.ut) (symmetric); v_i = sum w dphi e_i */
+    double f[3] = {0, 0, 0}, T[6] = {0, 0, 0, 0, 0, 0}, vv[3] = {0, 0, 0};
+#pragma unroll
+    for (int a = 1; a < Q; a++) {
+      const int ex = lat_e(Q, a, 0), ey = lat_e(Q, a, 1), ez = lat_e(Q, a, 2);
+      const double q = dphi[a] * (gst[a] + g[lat_opp(a)]);
+      f[0] += ex * q;
+      f[1] += ey * q;
+      f[2] += ez * q;
+      const double wd = lat_w(Q, a) * dphi[a];
+      const double wt = wd * (3.0 + 9.0 * (ex * ut[0] + ey * ut[1] + ez * ut[2]));
+      T[0] += wt * ex * ex;
+      T[1] += wt * ey * ey;
+      T[2] += wt * ez * ez;
+      T[3] += wt * ex * ey;
+      T[4] += wt * ex * ez;
+      T[5] += wt * ey * ez;
+      vv[0] += wd * ex;
+      vv[1] += wd * ey;
+      vv[2] += wd * ez;
+    }
+    const double hd = -0.5 * v.k.drho, hr = hd / s->rho;
+    /* A = I - J, J_ij = hr (T_ij - 3 v_i ut_j) (not symmetric) */
+    const double A00 = 1 - hr * (T[0] - 3 * vv[0] * ut[0]), A01 = -hr * (T[3] - 3 * vv[0] * ut[1]),
+                 A02 = -hr * (T[4] - 3 * vv[0] * ut[2]);
+    const double A10 = -hr * (T[3] - 3 * vv[1] * ut[0]), A11 = 1 - hr * (T[1] - 3 * vv[1] * ut[1]),
+                 A12 = -hr * (T[5] - 3 * vv[1] * ut[2]);
+    const double A20 = -hr * (T[4] - 3 * vv[2] * ut[0]), A21 = -hr * (T[5] - 3 * vv[2] * ut[1]),
+                 A22 = 1 - hr * (T[2] - 3 * vv[2] * ut[2]);
+    const double r0 = hd * f[0], r1 = hd * f[1], r2 = hd * f[2];
+    /* Cramer's rule: inverse = adjugate / det */
+    const double C00 = A11 * A22 - A12 * A21, C01 = A02 * A21 - A01 * A22, C02 = A01 * A12 - A02 * A11;
+    const double C10 = A12 * A20 - A10 * A22, C11 = A00 * A22 - A02 * A20, C12 = A02 * A10 - A00 * A12;
+    const double C20 = A10 * A21 - A11 * A20, C21 = A01 * A20 - A00 * A21, C22 = A00 * A11 - A01 * A10;
+    const double idet = 1.0 / (A00 * C00 + A01 * C10 + A02 * C20);
+    double Fl[3];
+    Fl[0] = idet * (C00 * r0 + C01 * r1 + C02 * r2);
+    Fl[1] = idet * (C10 * r0 + C11 * r1 + C12 * r2);
+    Fl[2] = idet * (C20 * r0 + C21 * r1 + C22 * r2);
+    cu_add_force(s, Fl);
+  } else {
+    (void)pc, (void)c, (void)x, (void)y, (void)z;
+  }
+}
+
 /* conservative Allen-Cahn collision (docs/model.md section 2) */
 template <int QP, class Store>
 MSC_DEV void cu_phase_collide(const msc_cu_kparams &k, const double *h, double phi, const double grad[3],
@@ -249,31 +413,38 @@ MSC_DEV void cu_cell_macro(const msc_cu_view &v, size_t c, int x, int y, int z, 
   double g[Q], phi = 0;
   grad[0] = grad[1] = grad[2] = 0;
   *lap = 0;
+  const size_t pc = TWO ? cu_pad(v, x, y, z) : 0;
   if constexpr (TWO) {
-    const size_t pc = cu_pad(v, x, y, z);
     phi = v.phi[pc];
     cu_grad_lap<Q>(v, pc, grad, lap);
   }
-  cu_pull<Q, true, false>(v, v.gs, c, x, y, z, g);
-  cu_hydro_moments<Q, TWO>(v.k, g, phi, grad, *lap, s);
+  if (v.mask) {
+    cu_pull<Q, true, CU_PULL_MASK>(v, v.gs, c, x, y, z, g);
+    cu_forces_moments<Q, TWO, true, CU_PULL_MASK>(v, g, pc, c, x, y, z, phi, grad, *lap, s);
+  } else {
+    cu_pull<Q, true, CU_PULL_WRAP>(v, v.gs, c, x, y, z, g);
+    cu_forces_moments<Q, TWO, true, CU_PULL_WRAP>(v, g, pc, c, x, y, z, phi, grad, *lap, s);
+  }
   *phi_out = phi;
 }
 
-/* cell coordinates of a thread in a (ceil(nx/bx), ny, nz) grid */
+/* cell coordinates of a thread in a (ceil(nx/bx), ceil(ny/by), nz) grid of (bx, by) blocks */
 MSC_DEV bool cu_cell_of_thread(const msc_cu_view &v, int *x, int *y, int *z, size_t *c) {
   *x = blockIdx.x * blockDim.x + threadIdx.x;
-  *y = blockIdx.y;
+  *y = blockIdx.y * blockDim.y + threadIdx.y;
   *z = blockIdx.z;
-  if (*x >= v.nx) return false;
+  if (*x >= v.nx || *y >= v.ny) return false;
   *c = (size_t)*x + (size_t)v.nx * ((size_t)*y + (size_t)v.ny * (size_t)*z);
   return true;
 }
 
-/* the launch shape of per-cell kernels */
-static inline dim3 msc_cu_cell_grid(const msc_cu *b, int *bx) {
-  int t = b->nx >= 128 ? 128 : ((b->nx + 31) / 32) * 32;
-  *bx = t;
-  return dim3((unsigned)((b->nx + t - 1) / t), (unsigned)b->ny, (unsigned)b->nz);
+/* the launch shape of per-cell kernels: rows of up to 128 cells along x (block_y = 1), or 32 x block_y
+ * tiles (more reuse of the phi stencil in L1); always whole warps */
+static inline dim3 msc_cu_cell_grid(const msc_cu *b, dim3 *block) {
+  const int by = b->block_y > 1 ? b->block_y : 1;
+  const int t = by > 1 ? 32 : b->nx >= 128 ? 128 : ((b->nx + 31) / 32) * 32;
+  *block = dim3((unsigned)t, (unsigned)by, 1);
+  return dim3((unsigned)((b->nx + t - 1) / t), (unsigned)((b->ny + by - 1) / by), (unsigned)b->nz);
 }
 
 #endif

@@ -6,20 +6,19 @@
 
 template <int QP, bool SOLIDS> __global__ void __launch_bounds__(128) gather_phi_kernel(msc_cu_view v) {
   int x, y, z;
-  size_t c;
-  if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
+  size_t c = 0;
+  const bool in = cu_cell_of_thread(v, &x, &y, &z, &c);
   uint8_t kc = MSC_CELL_FLUID;
-  if (SOLIDS) {
-    kc = v.kind[c];
-    if (kc == MSC_CELL_SOLID) return;
-  }
-  const bool fast = x >= 1 && x <= v.nx - 2 && y >= 1 && y <= v.ny - 2 && z >= 1 && z <= v.nz - 2 &&
-                    (!SOLIDS || kc == MSC_CELL_FLUID);
+  if (SOLIDS && in) kc = v.kind[c];
+  const bool fast = !in || (x >= 1 && x <= v.nx - 2 && y >= 1 && y <= v.ny - 2 && z >= 1 && z <= v.nz - 2 &&
+                            kc == MSC_CELL_FLUID);
+  const bool warp_fast = __all_sync(0xffffffffu, fast);
+  if (!in || kc == MSC_CELL_SOLID) return;
   double h[QP];
-  if (fast)
-    cu_pull<QP, false, true>(v, v.hs, c, x, y, z, h);
+  if (warp_fast)
+    cu_pull<QP, false, CU_PULL_FAST>(v, v.hs, c, x, y, z, h);
   else
-    cu_pull<QP, false, false>(v, v.hs, c, x, y, z, h);
+    cu_pull<QP, false, SOLIDS ? CU_PULL_MASK : CU_PULL_WRAP>(v, v.hs, c, x, y, z, h);
   double s = 0;
 #pragma unroll
   for (int a = 0; a < QP; a++) s += h[a];
@@ -28,7 +27,7 @@ template <int QP, bool SOLIDS> __global__ void __launch_bounds__(128) gather_phi
 
 int msc_cu_gather_phi(msc_cu *b, msc_error *err) {
   const msc_cu_view v = msc_cu_make_view(b);
-  int bx;
+  dim3 bx;
   const dim3 grid = msc_cu_cell_grid(b, &bx);
   const bool solids = b->kind != NULL;
   if (b->qp == 7) {

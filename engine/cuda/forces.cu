@@ -1,9 +1,11 @@
 /* Fluid force and torque on each sphere (docs/model.md section 7; the CPU's engine/lbm/forces.c): momentum
  * exchange on every boundary link plus the Korteweg capillary stress on the same links, with the pressure and
  * viscous parts by the same link quadrature. One block per sphere; each thread sums a strided share of the
- * sphere's links and the block reduces in a fixed tree order, so the result is deterministic. Only 12 doubles
- * per sphere cross to the host. */
+ * sphere's links and the block reduces in a fixed tree order, so the result is deterministic. Only 18 doubles
+ * per sphere cross to the host: force, pressure and viscous parts, torque, coupling force and torque (the
+ * exchange part not extrapolated, backend.h). */
 #include "cuda/cell.cuh"
+#include "cuda/forces.cuh"
 
 #define FORCE_THREADS 128
 
@@ -13,7 +15,7 @@ typedef struct force_consts {
 } force_consts;
 
 typedef struct link_terms {
-  double total[3], pressure[3], viscous[3];
+  double total[3], exchange[3], pressure[3], viscous[3];
 } link_terms;
 
 /* the link quantities of direction a evaluated with the state of fluid cell c (the CPU's terms_at) */
@@ -51,6 +53,7 @@ MSC_DEV void terms_at(const msc_cu_view &v, const force_consts &fc, size_t c, co
     const double me = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
     const double cap = wq * (fc.kappa * grad[d] * ge - psi * e[d]);
     t->total[d] = me + cap;
+    t->exchange[d] = me;
     t->pressure[d] = wq * p * e[d];
     t->viscous[d] = -wq * (sig[d][0] * e[0] + sig[d][1] * e[1] + sig[d][2] * e[2]);
   }
@@ -62,8 +65,8 @@ __global__ void __launch_bounds__(FORCE_THREADS)
                         const int8_t *ldir, double *out) {
   const int s = blockIdx.x;
   const msc_solid_sphere *sp = &v.spheres[s];
-  double acc[12];
-  for (int i = 0; i < 12; i++) acc[i] = 0;
+  double acc[MSC_CU_SPHERE_OUT];
+  for (int i = 0; i < MSC_CU_SPHERE_OUT; i++) acc[i] = 0;
   for (int64_t k = start[s] + threadIdx.x; k < start[s + 1]; k += FORCE_THREADS) {
     const size_t c = (size_t)lcell[k];
     const int a = ldir[k];
@@ -84,6 +87,8 @@ __global__ void __launch_bounds__(FORCE_THREADS)
     link_terms t0, t1, lt;
     terms_at<Q, TWO>(v, fc, c, e, w, a, uw, &t0);
     lt = t0;
+    /* the coupling force: the exchange part at the fluid node, not extrapolated (the CPU's lc) */
+    double lc[3] = {t0.total[0], t0.total[1], t0.total[2]};
     /* linear extrapolation to the wall point along the link: 3/2 L(x_f) - 1/2 L(x_f - e_a) */
     const int bx = cu_wrap(v, 0, x - ie[0]), by = cu_wrap(v, 1, y - ie[1]), bz = cu_wrap(v, 2, z - ie[2]);
     if (bx >= 0 && by >= 0 && bz >= 0) {
@@ -94,6 +99,7 @@ __global__ void __launch_bounds__(FORCE_THREADS)
           lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
           lt.pressure[d] = 1.5 * t0.pressure[d] - 0.5 * t1.pressure[d];
           lt.viscous[d] = 1.5 * t0.viscous[d] - 0.5 * t1.viscous[d];
+          lc[d] = lt.total[d] - (1.5 * t0.exchange[d] - 0.5 * t1.exchange[d]) + t0.exchange[d];
         }
       }
     }
@@ -101,22 +107,26 @@ __global__ void __launch_bounds__(FORCE_THREADS)
       acc[d] += lt.total[d];
       acc[3 + d] += lt.pressure[d];
       acc[6 + d] += lt.viscous[d];
+      acc[12 + d] += lc[d];
     }
     double r[3];
     for (int d = 0; d < 3; d++) r[d] = cu_min_image(v, d, xb[d] - sp->center[d]);
     acc[9] += r[1] * lt.total[2] - r[2] * lt.total[1];
     acc[10] += r[2] * lt.total[0] - r[0] * lt.total[2];
     acc[11] += r[0] * lt.total[1] - r[1] * lt.total[0];
+    acc[15] += r[1] * lc[2] - r[2] * lc[1];
+    acc[16] += r[2] * lc[0] - r[0] * lc[2];
+    acc[17] += r[0] * lc[1] - r[1] * lc[0];
   }
-  __shared__ double red[12][FORCE_THREADS];
-  for (int i = 0; i < 12; i++) red[i][threadIdx.x] = acc[i];
+  __shared__ double red[MSC_CU_SPHERE_OUT][FORCE_THREADS];
+  for (int i = 0; i < MSC_CU_SPHERE_OUT; i++) red[i][threadIdx.x] = acc[i];
   __syncthreads();
   for (int half = FORCE_THREADS / 2; half > 0; half /= 2) {
     if ((int)threadIdx.x < half)
-      for (int i = 0; i < 12; i++) red[i][threadIdx.x] += red[i][threadIdx.x + half];
+      for (int i = 0; i < MSC_CU_SPHERE_OUT; i++) red[i][threadIdx.x] += red[i][threadIdx.x + half];
     __syncthreads();
   }
-  if (threadIdx.x < 12) out[12 * s + threadIdx.x] = red[threadIdx.x][0];
+  if (threadIdx.x < MSC_CU_SPHERE_OUT) out[MSC_CU_SPHERE_OUT * s + threadIdx.x] = red[threadIdx.x][0];
 }
 
 int msc_cu_sphere_forces(msc_cu *b, msc_reduction *out, msc_error *err) {
@@ -148,10 +158,10 @@ int msc_cu_sphere_forces(msc_cu *b, msc_reduction *out, msc_error *err) {
           <<<ns, FORCE_THREADS, 0, b->stream>>>(v, fc, b->link_start, b->link_cell, b->link_a, b->sphere_out);
   }
   MSC_CU_LAUNCHED("sphere_forces");
-  double *host = (double *)malloc((size_t)ns * 12 * sizeof *host);
+  double *host = (double *)malloc((size_t)ns * MSC_CU_SPHERE_OUT * sizeof *host);
   if (!host) return msc_error_set(err, "", "out of host memory for %d sphere forces", ns);
-  cudaError_t e =
-      cudaMemcpyAsync(host, b->sphere_out, (size_t)ns * 12 * sizeof *host, cudaMemcpyDeviceToHost, b->stream);
+  cudaError_t e = cudaMemcpyAsync(host, b->sphere_out, (size_t)ns * MSC_CU_SPHERE_OUT * sizeof *host,
+                                  cudaMemcpyDeviceToHost, b->stream);
   if (e == cudaSuccess) e = cudaStreamSynchronize(b->stream);
   if (e != cudaSuccess) {
     free(host);
@@ -159,10 +169,13 @@ int msc_cu_sphere_forces(msc_cu *b, msc_reduction *out, msc_error *err) {
   }
   for (int s = 0; s < ns; s++)
     for (int d = 0; d < 3; d++) {
-      out->force[3 * s + d] = host[12 * s + d];
-      if (out->force_pressure) out->force_pressure[3 * s + d] = host[12 * s + 3 + d];
-      if (out->force_viscous) out->force_viscous[3 * s + d] = host[12 * s + 6 + d];
-      if (out->torque) out->torque[3 * s + d] = host[12 * s + 9 + d];
+      const double *h = host + MSC_CU_SPHERE_OUT * s;
+      out->force[3 * s + d] = h[d];
+      if (out->force_pressure) out->force_pressure[3 * s + d] = h[3 + d];
+      if (out->force_viscous) out->force_viscous[3 * s + d] = h[6 + d];
+      if (out->torque) out->torque[3 * s + d] = h[9 + d];
+      if (out->force_coupling) out->force_coupling[3 * s + d] = h[12 + d];
+      if (out->torque_coupling) out->torque_coupling[3 * s + d] = h[15 + d];
     }
   free(host);
   return 0;

@@ -7,7 +7,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cuda/cell.cuh"
+#include <cub/device/device_select.cuh>
+
+#include "cuda/forces.cuh"
+#include "cuda/reduce.cuh"
 
 #define MSC_NO_OWNER 0x7f7f7f7f /* what cudaMemset(0x7f) writes: above any sphere index */
 
@@ -81,52 +84,74 @@ __global__ void finish_owner_kernel(msc_cu_view v, int32_t *owner, uint8_t *kind
 }
 
 /* neighbour of (x,y,z) along e, or -1 beyond a wall face */
+MSC_DEV void cu_cell_xyz_of(const msc_cu_view &v, size_t c, int *x, int *y, int *z) {
+  *x = (int)(c % (size_t)v.nx);
+  *y = (int)((c / (size_t)v.nx) % (size_t)v.ny);
+  *z = (int)(c / ((size_t)v.nx * (size_t)v.ny));
+}
+
 MSC_DEV long nbr_cell(const msc_cu_view &v, int x, int y, int z, int ex, int ey, int ez) {
   const int sx = cu_wrap(v, 0, x + ex), sy = cu_wrap(v, 1, y + ey), sz = cu_wrap(v, 2, z + ez);
   if (sx < 0 || sy < 0 || sz < 0) return -1;
   return (long)sx + (long)v.nx * ((long)sy + (long)v.ny * (long)sz);
 }
 
-/* fluid cells with a solid among the 26 neighbours take the boundary-aware path */
-__global__ void near_solid_kernel(msc_cu_view v, uint8_t *kind) {
+/* Per fluid cell: the link mask (bit i set when the cell x - e_i, i a D3Q27 direction, is solid or beyond a
+ * wall face; cu_pull) and the near-solid flag (a solid among the 26 neighbours: the boundary-aware path). */
+__global__ void mask_kernel(msc_cu_view v, uint8_t *kind, uint32_t *mask) {
   int x, y, z;
   size_t c;
   if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
-  if (kind[c] == MSC_CELL_SOLID) return;
+  if (kind[c] == MSC_CELL_SOLID) {
+    mask[c] = 0;
+    return;
+  }
+  uint32_t m = 0;
+  bool near = false;
   for (int a = 1; a < 27; a++) {
-    const long s = nbr_cell(v, x, y, z, lat_e(27, a, 0), lat_e(27, a, 1), lat_e(27, a, 2));
-    if (s >= 0 && v.owner[s] >= 0) {
-      kind[c] = MSC_CELL_FLUID_NEAR_SOLID;
-      return;
+    const long s = nbr_cell(v, x, y, z, -lat_e(27, a, 0), -lat_e(27, a, 1), -lat_e(27, a, 2));
+    if (s < 0) {
+      m |= 1u << a;
+    } else if (v.owner[s] >= 0) {
+      m |= 1u << a;
+      near = true;
     }
   }
+  mask[c] = m;
+  if (near) kind[c] = MSC_CELL_FLUID_NEAR_SOLID;
 }
 
-/* Newly uncovered cells get phi averaged over fluid neighbours and equilibrium g, h at the neighbours' mean
- * p* and the wall velocity. Neighbours that were solid are skipped, so no refilled cell reads another: the
- * cells are independent and the result does not depend on the order. */
-template <int Q, int QP>
-__global__ void refill_kernel(msc_cu_view v, const uint8_t *old_kind, const int32_t *old_owner, double *g,
-                              double *h) {
+int msc_cu_build_mask(msc_cu *b, msc_error *err) {
+  if (!b->mask) return 0;
+  dim3 bx;
+  const dim3 grid = msc_cu_cell_grid(b, &bx);
+  mask_kernel<<<grid, bx, 0, b->stream>>>(msc_cu_make_view(b), b->kind, b->mask);
+  MSC_CU_LAUNCHED("mask");
+  return 0;
+}
+
+/* Newly uncovered cells get equilibrium g at the neighbours' mean p* and the wall velocity (the CPU's
+ * refill, engine/lbm/boundary.c). The donors are fluid in the old and the new map, so no refilled cell reads
+ * another and the g part is independent per cell. The phase part (book_phase_kernel) is not. */
+template <int Q>
+__global__ void refill_kernel(msc_cu_view v, const uint8_t *old_kind, const int32_t *old_owner, double *g) {
   int x, y, z;
   size_t c;
   if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
   if (old_kind[c] != MSC_CELL_SOLID || v.kind[c] == MSC_CELL_SOLID) return;
   const size_t n = v.n;
-  double phi_sum = 0, p_sum = 0;
+  double p_sum = 0;
   int cnt = 0;
   for (int a = 1; a < 19; a++) {
     const long s = nbr_cell(v, x, y, z, lat_e(19, a, 0), lat_e(19, a, 1), lat_e(19, a, 2));
     if (s < 0 || old_kind[s] == MSC_CELL_SOLID || v.kind[s] == MSC_CELL_SOLID) continue;
-    const int sx = (int)(s % v.nx), sy = (int)((s / v.nx) % v.ny), sz = (int)(s / ((long)v.nx * v.ny));
     double pst = 0;
 #pragma unroll
     for (int q = 0; q < Q; q++) pst += g[(size_t)q * n + (size_t)s];
     p_sum += pst;
-    if constexpr (QP != 0) phi_sum += v.phi[cu_pad(v, sx, sy, sz)];
     cnt++;
   }
-  const double phi = cnt ? phi_sum / cnt : 0.0, pst = cnt ? p_sum / cnt : 0.0;
+  const double pst = cnt ? p_sum / cnt : 0.0;
   const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
   double uw[3];
   cu_wall_velocity(v, old_owner[c], xc, uw);
@@ -136,14 +161,153 @@ __global__ void refill_kernel(msc_cu_view v, const uint8_t *old_kind, const int3
     const double eu = lat_e(Q, a, 0) * uw[0] + lat_e(Q, a, 1) * uw[1] + lat_e(Q, a, 2) * uw[2];
     g[(size_t)a * n + c] = lat_w(Q, a) * (pst + 3.0 * eu + 4.5 * eu * eu - 1.5 * uu);
   }
-  if constexpr (QP != 0) {
-#pragma unroll
+}
+
+/* phase content of cell c: the sum of its post-collision h (the CPU's phase_content) */
+template <int QP> MSC_DEV double phase_content(const double *h, size_t n, size_t c) {
+  double m = 0;
+  for (int a = 0; a < QP; a++) m += h[(size_t)a * n + c];
+  return m;
+}
+
+/* The phase content of a moving solid's changed cells, booked so that the sum of phi is unchanged
+ * (docs/model.md section 5.3; the CPU's refill and book_covered): an uncovered cell takes the mean content
+ * of its donors, each donor keeping 1 - 1/cnt of its own; then a covered cell hands its content to its fluid
+ * neighbours in equal shares. Donors are scaled by one refill and read by the next, and a cell can receive
+ * from several covered cells, so the result depends on the order: one thread walks the changed cells in the
+ * CPU's order (x fastest, refills first, then covered cells). The changed cells are a thin shell around the
+ * moving grains, listed in raster order by an order-preserving compaction. */
+template <int QP>
+__global__ void book_phase_kernel(msc_cu_view v, const uint8_t *old_kind, const int32_t *old_owner,
+                                  const int32_t *list, const int *count, double *h, double *stranded_out) {
+  if (blockIdx.x != 0 || threadIdx.x != 0) return;
+  const size_t n = v.n;
+  const int m = *count;
+  for (int i = 0; i < m; i++) {
+    const size_t c = (size_t)list[i];
+    if (old_kind[c] != MSC_CELL_SOLID || v.kind[c] == MSC_CELL_SOLID) continue;
+    int x, y, z;
+    cu_cell_xyz_of(v, c, &x, &y, &z);
+    double phi_sum = 0;
+    long donor[18];
+    int cnt = 0;
+    for (int a = 1; a < 19; a++) {
+      const long s = nbr_cell(v, x, y, z, lat_e(19, a, 0), lat_e(19, a, 1), lat_e(19, a, 2));
+      if (s < 0 || old_kind[s] == MSC_CELL_SOLID || v.kind[s] == MSC_CELL_SOLID) continue;
+      phi_sum += phase_content<QP>(h, n, (size_t)s);
+      donor[cnt++] = s;
+    }
+    const double phi = cnt ? phi_sum / cnt : 0.0;
+    const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
+    double uw[3];
+    cu_wall_velocity(v, old_owner[c], xc, uw);
     for (int a = 0; a < QP; a++) {
       const double eu = lat_e(QP, a, 0) * uw[0] + lat_e(QP, a, 1) * uw[1] + lat_e(QP, a, 2) * uw[2];
       h[(size_t)a * n + c] = lat_w(QP, a) * phi * (1.0 + eu / lat_cs2(QP));
     }
     v.phi[cu_pad(v, x, y, z)] = phi;
+    const double keep = cnt ? 1.0 - 1.0 / cnt : 1.0;
+    for (int k = 0; k < cnt; k++)
+      for (int a = 0; a < QP; a++) h[(size_t)a * n + (size_t)donor[k]] *= keep;
   }
+  double stranded = 0;
+  for (int i = 0; i < m; i++) {
+    const size_t c = (size_t)list[i];
+    if (old_kind[c] == MSC_CELL_SOLID || v.kind[c] != MSC_CELL_SOLID) continue;
+    int x, y, z;
+    cu_cell_xyz_of(v, c, &x, &y, &z);
+    const double mc = phase_content<QP>(h, n, c);
+    long to[18];
+    int cnt = 0;
+    for (int a = 1; a < 19; a++) {
+      const long s = nbr_cell(v, x, y, z, lat_e(19, a, 0), lat_e(19, a, 1), lat_e(19, a, 2));
+      if (s >= 0 && v.kind[s] != MSC_CELL_SOLID) to[cnt++] = s;
+    }
+    if (cnt == 0) {
+      stranded += mc;
+      continue;
+    }
+    for (int k = 0; k < cnt; k++) {
+      const double dm = mc / cnt;
+      for (int a = 0; a < QP; a++) h[(size_t)a * n + (size_t)to[k]] += lat_w(QP, a) * dm;
+    }
+  }
+  *stranded_out = stranded;
+}
+
+/* a covered cell with no fluid neighbour: its content goes to all fluid cells, dm each */
+template <int QP>
+__global__ void spread_phase_kernel(msc_cu_view v, double *h, const double *stranded, double fluid) {
+  int x, y, z;
+  size_t c;
+  if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
+  if (v.kind[c] == MSC_CELL_SOLID) return;
+  const double dm = *stranded / fluid;
+  for (int a = 0; a < QP; a++) h[(size_t)a * v.n + c] += lat_w(QP, a) * dm;
+}
+
+__global__ void changed_flags_kernel(size_t n, const uint8_t *old_kind, const uint8_t *kind, int32_t *idx,
+                                     uint8_t *flag) {
+  const size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x;
+  if (c >= n) return;
+  idx[c] = (int32_t)c;
+  flag[c] = (old_kind[c] == MSC_CELL_SOLID) != (kind[c] == MSC_CELL_SOLID);
+}
+
+static size_t align256(size_t x) {
+  return (x + 255) / 256 * 256;
+}
+
+/* the phase-content booking of the changed cells (see book_phase_kernel), in the scratch buffer after the
+ * old map; *changed: some cell changed */
+static int book_phase(msc_cu *b, const uint8_t *old_kind, const int32_t *old_owner, char *scratch,
+                      size_t scratch_bytes, size_t used, bool *changed, msc_error *err) {
+  const size_t n = b->n;
+  int32_t *idx = (int32_t *)(scratch + used);
+  used = align256(used + n * sizeof *idx);
+  uint8_t *flag = (uint8_t *)(scratch + used);
+  used = align256(used + n);
+  int32_t *list = (int32_t *)(scratch + used);
+  used = align256(used + n * sizeof *list);
+  int *count = (int *)(scratch + used);
+  double *stranded = (double *)(scratch + used + 64);
+  used = align256(used + 128);
+  size_t temp_bytes = 0;
+  MSC_CU(cub::DeviceSelect::Flagged(NULL, temp_bytes, idx, flag, list, count, (int64_t)n, b->stream));
+  if (used + temp_bytes > scratch_bytes)
+    return msc_error_set(err, "", "cuda set_solids: scratch too small for the changed-cell list (%zu bytes)",
+                         used + temp_bytes);
+  changed_flags_kernel<<<(unsigned)((n + 255) / 256), 256, 0, b->stream>>>(n, old_kind, b->kind, idx, flag);
+  MSC_CU_LAUNCHED("changed_flags");
+  MSC_CU(
+      cub::DeviceSelect::Flagged(scratch + used, temp_bytes, idx, flag, list, count, (int64_t)n, b->stream));
+  int hcount = 0;
+  MSC_CU(cudaMemcpyAsync(&hcount, count, sizeof hcount, cudaMemcpyDeviceToHost, b->stream));
+  MSC_CU(cudaStreamSynchronize(b->stream));
+  *changed = hcount > 0;
+  if (!hcount || !b->two_phase) return 0;
+  const msc_cu_view v = msc_cu_make_view(b);
+  double *h = b->h[b->cur];
+  if (b->qp == 7)
+    book_phase_kernel<7><<<1, 1, 0, b->stream>>>(v, old_kind, old_owner, list, count, h, stranded);
+  else
+    book_phase_kernel<15><<<1, 1, 0, b->stream>>>(v, old_kind, old_owner, list, count, h, stranded);
+  MSC_CU_LAUNCHED("book_phase");
+  double hs = 0;
+  MSC_CU(cudaMemcpyAsync(&hs, stranded, sizeof hs, cudaMemcpyDeviceToHost, b->stream));
+  MSC_CU(cudaStreamSynchronize(b->stream));
+  if (hs == 0.0) return 0;
+  double phisum, fluid;
+  if (msc_cu_sum(b, MSC_CU_SUM_PHI, &phisum, &fluid, err)) return -1;
+  if (fluid <= 0) return 0;
+  dim3 bx;
+  const dim3 grid = msc_cu_cell_grid(b, &bx);
+  if (b->qp == 7)
+    spread_phase_kernel<7><<<grid, bx, 0, b->stream>>>(v, h, stranded, fluid);
+  else
+    spread_phase_kernel<15><<<grid, bx, 0, b->stream>>>(v, h, stranded, fluid);
+  MSC_CU_LAUNCHED("spread_phase");
+  return 0;
 }
 
 /* Boundary links into each sphere, one thread per sphere scanning its box in z, y, x order, so each sphere's
@@ -228,7 +392,7 @@ static int upload_bodies(msc_cu *b, const msc_solids *solids, msc_error *err) {
     b->spheres = NULL, b->sphere_cos = NULL, b->sphere_out = NULL, b->cap_spheres = 0;
     MSC_CU(cudaMalloc((void **)&b->spheres, (size_t)ns * sizeof *b->spheres));
     MSC_CU(cudaMalloc((void **)&b->sphere_cos, (size_t)ns * sizeof *b->sphere_cos));
-    MSC_CU(cudaMalloc((void **)&b->sphere_out, (size_t)ns * 12 * sizeof *b->sphere_out));
+    MSC_CU(cudaMalloc((void **)&b->sphere_out, (size_t)ns * MSC_CU_SPHERE_OUT * sizeof *b->sphere_out));
     b->cap_spheres = ns;
   }
   if (np > b->cap_planes) {
@@ -241,6 +405,15 @@ static int upload_bodies(msc_cu *b, const msc_solids *solids, msc_error *err) {
   }
   b->n_spheres = ns;
   b->n_planes = np;
+  /* the moving-wall term is exactly +0 when no body moves: then the kernels skip it */
+  b->moving = false;
+  for (int i = 0; i < ns; i++)
+    for (int d = 0; d < 3; d++)
+      if (solids->spheres[i].velocity[d] != 0 || solids->spheres[i].angular_velocity[d] != 0)
+        b->moving = true;
+  for (int i = 0; i < np; i++)
+    for (int d = 0; d < 3; d++)
+      if (solids->planes[i].velocity[d] != 0) b->moving = true;
   const int nc = ns + np;
   double *cosv = (double *)malloc((size_t)(nc ? nc : 1) * sizeof *cosv);
   if (!cosv) return msc_error_set(err, "", "out of host memory for %d bodies", nc);
@@ -291,28 +464,23 @@ int msc_cu_set_solids(msc_cu *b, const msc_solids *solids, msc_error *err) {
     stamp_spheres_kernel<<<ns, 256, 0, b->stream>>>(v, b->owner);
     MSC_CU_LAUNCHED("stamp_spheres");
   }
-  int bx;
+  dim3 bx;
   const dim3 grid = msc_cu_cell_grid(b, &bx);
   finish_owner_kernel<<<grid, bx, 0, b->stream>>>(v, b->owner, b->kind);
   MSC_CU_LAUNCHED("finish_owner");
-  near_solid_kernel<<<grid, bx, 0, b->stream>>>(v, b->kind);
-  MSC_CU_LAUNCHED("near_solid");
+  if (msc_cu_build_mask(b, err)) return -1;
   if (had_map) {
-    double *g = b->g[b->cur], *h = b->two_phase ? b->h[b->cur] : NULL;
-    const int qp = b->two_phase ? b->qp : 0;
-    if (b->q == 19 && qp == 0)
-      refill_kernel<19, 0><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
-    else if (b->q == 19 && qp == 7)
-      refill_kernel<19, 7><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
-    else if (b->q == 19)
-      refill_kernel<19, 15><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
-    else if (qp == 0)
-      refill_kernel<27, 0><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
-    else if (qp == 7)
-      refill_kernel<27, 7><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
+    double *g = b->g[b->cur];
+    if (b->q == 19)
+      refill_kernel<19><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g);
     else
-      refill_kernel<27, 15><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g, h);
+      refill_kernel<27><<<grid, bx, 0, b->stream>>>(v, old_kind, old_owner, g);
     MSC_CU_LAUNCHED("refill");
+    bool changed = false;
+    const size_t used = align256((size_t)((char *)(old_owner + n) - (char *)old_kind));
+    if (book_phase(b, old_kind, old_owner, (char *)old_kind, scratch_bytes, used, &changed, err)) return -1;
+    /* phi is gathered again with the new map, so the next collision sees the booked contents */
+    if (changed) b->phi_fresh = false;
   }
   if (build_links(b, err)) return -1;
   if (b->plan.wetting && msc_cu_build_ghosts(b, err)) return -1;

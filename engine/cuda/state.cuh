@@ -14,14 +14,17 @@
 
 enum { MSC_CELL_FLUID = 0, MSC_CELL_FLUID_NEAR_SOLID = 1, MSC_CELL_SOLID = 2 };
 
-/* A solid cell next to fluid whose phi is a wetting ghost (docs/model.md section 6), as in engine/lbm. */
-typedef struct msc_cu_ghost {
-  int64_t pad;
-  int64_t corner[8];
-  double weight[8];
-  double shift;
-  int n_corners;
-} msc_cu_ghost;
+/* The solid cells next to fluid whose phi is a wetting ghost (docs/model.md section 6), as in engine/lbm, as
+ * a structure of arrays (ghost i: pad[i], nc[i] corners, corner m at corner[m * cap + i] with weight[m * cap
+ * + i], shift[i]): the fill kernel's loads are coalesced across a warp. */
+typedef struct msc_cu_ghosts {
+  int64_t *pad;
+  int64_t *corner;
+  double *weight;
+  double *shift;
+  uint8_t *nc;
+  size_t cap;
+} msc_cu_ghosts;
 
 /* Constants of the kernels, gathered once from the lattice parameters (mirror of engine/lbm/kernel_params.h).
  */
@@ -32,6 +35,7 @@ typedef struct msc_cu_kparams {
   double mu_g, mu_l;         /* dynamic viscosities rho nu: the interpolated quantity */
   double inv_mu_g, inv_mu_l; /* for harmonic interpolation */
   int harmonic;
+  int link_force; /* density weighting by the link force instead of F_p + F_mu (docs/model.md 3.1) */
   double omega_phase, tau_phase_m_half, four_over_w;
   double grav[3];
   double fext[3];
@@ -48,11 +52,14 @@ typedef struct msc_cu_view {
   double *gd, *hd;
   double *phi;
   const uint8_t *kind;
+  const uint32_t
+      *mask; /* with solids: bit i (D3Q27 index) set when the cell x - e_i is solid or beyond a wall */
   const int32_t *owner;
   const msc_solid_sphere *spheres;
   int ns;
   const msc_solid_plane *planes;
   int np;
+  int moving; /* some body has a non-zero velocity: the bounce-back carries the moving-wall term */
   int mrt;
   msc_cu_kparams k;
 } msc_cu_view;
@@ -72,14 +79,18 @@ struct msc_backend {
   size_t spx, spy, npad;
   bool phi_fresh;
   uint8_t *kind;
+  uint32_t *mask; /* solid / wall links per cell (cell.cuh cu_pull), only with solids */
   int32_t *owner;
+  bool moving;               /* a body moves: the moving-wall term is evaluated */
+  int block_y;               /* rows per block of the per-cell kernels (1 or 4, msc_cuda_set_block_rows) */
   msc_solid_sphere *spheres; /* device copies */
   int n_spheres, cap_spheres;
   msc_solid_plane *planes;
   int n_planes, cap_planes;
   double *sphere_cos, *plane_cos; /* cos(theta) per body, computed on the host with the CPU's libm */
   double face_cos[3][2];
-  msc_cu_ghost *ghosts;
+  void *ghost_buf; /* one allocation holding the arrays of ghosts */
+  msc_cu_ghosts ghosts;
   size_t n_ghosts;
   int32_t *link_cell; /* boundary links into spheres, grouped by sphere: link_start[s] .. link_start[s+1] */
   int8_t *link_a;
@@ -116,6 +127,7 @@ int msc_cu_sweep(msc_cu *b, msc_error *err);                                    
 int msc_cu_fill_ghosts(msc_cu *b, msc_error *err);                                     /* wetting.cu */
 int msc_cu_build_ghosts(msc_cu *b, msc_error *err);                                    /* wetting.cu */
 int msc_cu_set_solids(msc_cu *b, const msc_solids *solids, msc_error *err);            /* solids.cu */
+int msc_cu_build_mask(msc_cu *b, msc_error *err);                                      /* solids.cu */
 int msc_cu_sphere_forces(msc_cu *b, msc_reduction *out, msc_error *err);               /* forces.cu */
 int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err);                      /* reduce.cu */
 int msc_cu_fetch_field(msc_cu *b, msc_field_bits which, double *host, msc_error *err); /* fields.cu */

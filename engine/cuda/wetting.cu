@@ -3,6 +3,8 @@
  * phi_probe interpolated over the fluid corners around a probe point along the wall normal. The ghost list is
  * built on the device (one thread per cell, appended through an atomic counter: the order of ghosts is
  * irrelevant, each is independent), then the halo of the padded phi grid is filled axis by axis. */
+#include <string.h>
+
 #include "cuda/cell.cuh"
 
 #define MSC_WETTING_PROBE_BEYOND 0.0 /* the CPU's value: engine/lbm/wetting.c */
@@ -30,7 +32,7 @@ MSC_DEV bool fluid_at(const msc_cu_view &v, int x, int y, int z) {
 }
 
 __global__ void ghost_build_kernel(msc_cu_view v, const double *sphere_cos, const double *plane_cos,
-                                   double width, msc_cu_ghost *out, unsigned long long *counter) {
+                                   double width, msc_cu_ghosts out, unsigned long long *counter) {
   int x, y, z;
   size_t c;
   if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
@@ -43,8 +45,12 @@ __global__ void ghost_build_kernel(msc_cu_view v, const double *sphere_cos, cons
   }
   if (!next_to_fluid) return;
   const unsigned long long k = atomicAdd(counter, 1ull);
-  if (!out) return;
-  msc_cu_ghost gh;
+  if (!out.pad) return;
+  struct {
+    int64_t pad, corner[8];
+    double weight[8], shift;
+    int n_corners;
+  } gh;
   const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
   double nw[3], depth, cth;
   const int owner = v.owner[c];
@@ -122,16 +128,23 @@ __global__ void ghost_build_kernel(msc_cu_view v, const double *sphere_cos, cons
     for (int m = 0; m < gh.n_corners; m++) dist += gh.weight[m] * corner_dist[m];
   }
   gh.shift = dist * cth * 4.0 / width;
-  out[k] = gh;
+  out.pad[k] = gh.pad;
+  out.shift[k] = gh.shift;
+  out.nc[k] = (uint8_t)gh.n_corners;
+  for (int m = 0; m < gh.n_corners; m++) {
+    out.corner[(size_t)m * out.cap + k] = gh.corner[m];
+    out.weight[(size_t)m * out.cap + k] = gh.weight[m];
+  }
 }
 
 int msc_cu_build_ghosts(msc_cu *b, msc_error *err) {
-  if (b->ghosts) MSC_CU(cudaFree(b->ghosts));
-  b->ghosts = NULL;
+  if (b->ghost_buf) MSC_CU(cudaFree(b->ghost_buf));
+  b->ghost_buf = NULL;
+  memset(&b->ghosts, 0, sizeof b->ghosts);
   b->n_ghosts = 0;
   if (!b->kind) return 0;
   const msc_cu_view v = msc_cu_make_view(b);
-  int bx;
+  dim3 bx;
   const dim3 grid = msc_cu_cell_grid(b, &bx);
   unsigned long long count = 0;
   for (int pass = 0; pass < 2; pass++) {
@@ -143,20 +156,31 @@ int msc_cu_build_ghosts(msc_cu *b, msc_error *err) {
     MSC_CU(cudaMemcpyAsync(&count, b->counter, sizeof count, cudaMemcpyDeviceToHost, b->stream));
     MSC_CU(cudaStreamSynchronize(b->stream));
     if (!count) return 0;
-    MSC_CU(cudaMalloc((void **)&b->ghosts, count * sizeof *b->ghosts));
+    /* per ghost: pad, 8 corners, 8 weights, shift (8 bytes each), corner count (1) */
+    const size_t bytes = count * (18 * 8 + 1);
+    MSC_CU(cudaMalloc(&b->ghost_buf, bytes));
+    char *p = (char *)b->ghost_buf;
+    b->ghosts.cap = count;
+    b->ghosts.pad = (int64_t *)p;
+    b->ghosts.corner = b->ghosts.pad + count;
+    b->ghosts.weight = (double *)(b->ghosts.corner + 8 * count);
+    b->ghosts.shift = b->ghosts.weight + 8 * count;
+    b->ghosts.nc = (uint8_t *)(b->ghosts.shift + count);
   }
   MSC_CU(cudaStreamSynchronize(b->stream));
   b->n_ghosts = count;
   return 0;
 }
 
-__global__ void ghost_fill_kernel(msc_cu_view v, const msc_cu_ghost *__restrict__ gh, size_t ng) {
+/* Each ghost reads only fluid cells (its corners) and writes its own solid cell: independent ghosts. */
+__global__ void ghost_fill_kernel(msc_cu_view v, msc_cu_ghosts gh, size_t ng) {
   const size_t i = (size_t)blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= ng) return;
   double pf = 0;
-  const int nc = gh[i].n_corners;
-  for (int m = 0; m < nc; m++) pf += gh[i].weight[m] * v.phi[gh[i].corner[m]];
-  v.phi[gh[i].pad] = logistic(logit_clamped(pf) + gh[i].shift);
+  const int nc = gh.nc[i];
+  for (int m = 0; m < nc; m++)
+    pf += gh.weight[(size_t)m * gh.cap + i] * v.phi[gh.corner[(size_t)m * gh.cap + i]];
+  v.phi[gh.pad[i]] = logistic(logit_clamped(pf) + gh.shift[i]);
 }
 
 /* one face pair of the halo along axis d; axes before d are covered over their padded range, so edges and

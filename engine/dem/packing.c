@@ -429,6 +429,7 @@ int msc_packing__generate_ex(msc_scene *scene, msc_packing_stats *stats, msc_err
     pk->container_walls[w] = scene->n_walls + w;
   }
   scene->n_walls += 6;
+  pk->generated = true; /* validation then accepts grains + packing (the grains are this output) */
   for (int i = 0; i < n; i++) {
     msc_grain *gr = &grains[i];
     for (int a = 0; a < 3; a++) {

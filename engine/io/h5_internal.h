@@ -23,16 +23,31 @@ typedef enum msc_job_kind {
   MSC_JOB_CLOSE
 } msc_job_kind;
 
+/* The /clusters rows of one record, deep-copied from its msc_clusters (h5_clusters.c): liquid clusters first,
+ * then gas. One owned block (data). */
+typedef struct msc_cluster_rows {
+  int n;         /* clusters */
+  long n_refs;   /* touched-grain entries */
+  int32_t *kind; /* n: 0 liquid, 1 gas */
+  int32_t *id;   /* n: label within its phase */
+  int32_t *n_grains;
+  uint8_t *spans, *touches_boundary;
+  double *volume;  /* n, m^3 */
+  int32_t *grains; /* n_refs */
+  void *data;
+} msc_cluster_rows;
+
 typedef struct msc_job {
   msc_job_kind kind;
   long ticket; /* position in the queue's history, 1, 2, ... */
   size_t bytes;
   struct msc_job *next;
-  msc_record rec;         /* RECORD: arrays point into data */
-  msc_stage_result stage; /* STAGE: arrays point into data */
-  msc_snapshot snap;      /* SNAPSHOT: arrays point into data */
-  unsigned snap_flags;    /* SNAPSHOT: MSC_RECORD_NONFINITE when a field held a non-finite value */
-  void *data;             /* one owned block */
+  msc_record rec;            /* RECORD: arrays point into data */
+  msc_cluster_rows clusters; /* RECORD: its /clusters rows */
+  msc_stage_result stage;    /* STAGE: arrays point into data */
+  msc_snapshot snap;         /* SNAPSHOT: arrays point into data */
+  unsigned snap_flags;       /* SNAPSHOT: MSC_RECORD_NONFINITE when a field held a non-finite value */
+  void *data;                /* one owned block */
 } msc_job;
 
 typedef struct msc_wqueue {
@@ -67,7 +82,9 @@ enum {
   MSC_N_STRESS = 3,
   MSC_N_STAGE_COLS = 7,
   MSC_N_STAGE_SCALARS = 9,
-  MSC_N_STAGE_FORCES = 3
+  MSC_N_STAGE_FORCES = 3,
+  MSC_N_CLUSTER_REC = 2,  /* /clusters/{first,count}: one row per record */
+  MSC_N_CLUSTER_COLS = 8, /* /clusters/{record,kind,id,volume,n_grains,grains_first,spans,touches_boundary} */
 };
 
 typedef struct msc_snapinfo {
@@ -105,6 +122,10 @@ struct msc_h5_writer {
   hid_t stress[MSC_N_STRESS];
   hid_t stage_scalar[MSC_N_STAGE_SCALARS]; /* the columns, then name, then flags */
   hid_t stage_force[MSC_N_STAGE_FORCES];
+  hid_t cluster_rec[MSC_N_CLUSTER_REC];
+  hid_t cluster_col[MSC_N_CLUSTER_COLS];
+  hid_t cluster_grains;
+  long n_cluster_rows, n_cluster_refs; /* rows in the cluster table and in /clusters/grains */
   int n_grains;
   long n_records;
   int n_stages;
@@ -131,10 +152,22 @@ extern const char *const msc_regime_names_h5[5];
 /* thread-side operations */
 int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *meta, msc_error *err);
 int msc_h5w_open_layout(msc_h5_writer *w, msc_error *err); /* resume: opens every dataset, truncates */
-int msc_h5w_write_record(msc_h5_writer *w, const msc_record *rec, msc_error *err);
+int msc_h5w_write_record(msc_h5_writer *w, const msc_record *rec, const msc_cluster_rows *clusters,
+                         msc_error *err);
 int msc_h5w_write_stage(msc_h5_writer *w, const msc_stage_result *st, unsigned flags, msc_error *err);
 int msc_h5w_write_snapshot(msc_h5_writer *w, const msc_snapshot *snap, unsigned flags, msc_error *err);
 int msc_h5w_load_snapshots(msc_h5_writer *w, msc_error *err); /* resume: drops k >= keep, lists the rest */
+/* /clusters (h5_clusters.c) */
+void msc_h5w_clusters_init(msc_h5_writer *w); /* every id -1 */
+int msc_h5w_create_clusters(msc_h5_writer *w, hid_t time_ds, msc_error *err);
+int msc_h5w_open_clusters(msc_h5_writer *w, msc_error *err); /* resume: opens the datasets */
+/* resume: after the record datasets (first, count among them) hold `records` rows, cuts the table to match */
+int msc_h5w_truncate_clusters(msc_h5_writer *w, long records, msc_error *err);
+int msc_h5w_write_clusters(msc_h5_writer *w, const msc_cluster_rows *rows, long seq, hsize_t row,
+                           msc_error *err);
+void msc_h5w_close_clusters(msc_h5_writer *w);
+/* caller side: deep copy of rec's cluster tables into rows (zero rows when the record has none) */
+int msc_cluster_rows_copy(msc_cluster_rows *rows, const msc_record *rec, msc_error *err);
 void msc_h5w_close_handles(msc_h5_writer *w);
 int msc_xdmf_write(const char *h5path, const msc_snapinfo *snaps, int n, msc_error *err);
 
@@ -171,6 +204,9 @@ hid_t msc_h5_append_dataset(hid_t loc, const char *name, hid_t ftype, int rank, 
 /* Extends ds along dim 0 to row + 1 and writes one row (rank-1 dims rest). */
 int msc_h5_write_row(hid_t ds, hid_t mtype, hsize_t row, int rank, const hsize_t *rest, const void *buf,
                      const char *what, msc_error *err);
+/* Extends a 1-D ds to row0 + n and writes n values (nothing when n = 0). */
+int msc_h5_write_rows(hid_t ds, hid_t mtype, hsize_t row0, hsize_t n, const void *buf, const char *what,
+                      msc_error *err);
 hid_t msc_h5_fapl(msc_error *err);
 /* Closes id while keeping the thread's HDF5 error stack (for cleanup between a failed call and msc_h5_fail).
  */

@@ -28,7 +28,7 @@ const msc_column msc_series_columns[MSC_N_SERIES] = {
     {"p_cap", MSC_COL_F64, REC(p_cap), "Pa", "mean capillary stress tr(sigma_cap)/3"},
     {"chi", MSC_COL_F64, REC(chi), "1", "Bishop parameter p_cap / suction"},
     {"residual", MSC_COL_F64, REC(residual), "1",
-     "convergence residual of the stage (relative change per window)"},
+     "convergence residual of the stage (relative change per 200 steps)"},
     {"max_velocity", MSC_COL_F64, REC(max_velocity), "m/s", "largest fluid speed"},
     {"mlups", MSC_COL_F64, REC(mlups), "1e6/s",
      "million lattice cell updates per second since the last record"},
@@ -200,6 +200,8 @@ int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *m, msc_error *err
   MSC_H5(H5DSset_scale(tds, "time"), "making /series/time a dimension scale");
   for (int i = 1; i < MSC_N_SERIES; i++)
     if (attach_time(tds, w->series[i], err)) return -1;
+
+  if (msc_h5w_create_clusters(w, tds, err)) return -1;
 
   g = make_group(w->file, "grains", "per-grain data, grains numbered in spec order", err);
   if (g < 0) return -1;
@@ -407,14 +409,18 @@ int msc_h5w_open_layout(msc_h5_writer *w, msc_error *err) {
   if ((w->stage_scalar[MSC_N_STAGE_COLS] = open_ds(w->file, "stages", "name", err)) < 0) return -1;
   if ((w->stage_scalar[MSC_N_STAGE_COLS + 1] = open_ds(w->file, "stages", "flags", err)) < 0) return -1;
 
-  hid_t rec_ids[MSC_N_SERIES + MSC_N_GRAIN_SETS + MSC_N_STRESS];
+  if (msc_h5w_open_clusters(w, err)) return -1;
+
+  hid_t rec_ids[MSC_N_SERIES + MSC_N_GRAIN_SETS + MSC_N_STRESS + MSC_N_CLUSTER_REC];
   int nr = 0;
   for (int i = 0; i < MSC_N_SERIES; i++) rec_ids[nr++] = w->series[i];
+  for (int i = 0; i < MSC_N_CLUSTER_REC; i++) rec_ids[nr++] = w->cluster_rec[i];
   for (int s = 0; s < MSC_N_GRAIN_SETS; s++) rec_ids[nr++] = w->grains[s];
   for (int s = 0; s < MSC_N_STRESS; s++) rec_ids[nr++] = w->stress[s];
   long kept = open_and_truncate(rec_ids, nr, w->keep_records, "series", err);
   if (kept < 0) return -1;
   w->n_records = kept;
+  if (msc_h5w_truncate_clusters(w, kept, err)) return -1;
   hid_t st_ids[MSC_N_STAGE_SCALARS + MSC_N_STAGE_FORCES];
   int ns = 0;
   for (int i = 0; i < MSC_N_STAGE_SCALARS; i++) st_ids[ns++] = w->stage_scalar[i];
@@ -460,12 +466,14 @@ static int write_column(hid_t ds, const msc_column *c, const void *base, hsize_t
   return msc_error_set(err, "", "column %s: unknown type", c->name);
 }
 
-int msc_h5w_write_record(msc_h5_writer *w, const msc_record *rec, msc_error *err) {
+int msc_h5w_write_record(msc_h5_writer *w, const msc_record *rec, const msc_cluster_rows *clusters,
+                         msc_error *err) {
   if (rec->seq != w->n_records)
     return msc_error_set(err, "", "record seq %ld but the file holds %ld records (a gap or a duplicate)",
                          rec->seq, w->n_records);
   hsize_t row = (hsize_t)w->n_records;
-  /* every other dataset first, seq last: a row whose seq is there is complete */
+  /* every other dataset first, seq last: a row whose seq is there is complete (its clusters included) */
+  if (msc_h5w_write_clusters(w, clusters, rec->seq, row, err)) return -1;
   for (int i = 0; i < MSC_N_SERIES; i++) {
     const msc_column *c = &msc_series_columns[i];
     if (strcmp(c->name, "seq") == 0) continue;
@@ -539,6 +547,7 @@ void msc_h5w_close_handles(msc_h5_writer *w) {
   close_ids(w->stress, MSC_N_STRESS);
   close_ids(w->stage_scalar, MSC_N_STAGE_SCALARS);
   close_ids(w->stage_force, MSC_N_STAGE_FORCES);
+  msc_h5w_close_clusters(w);
   if (w->file >= 0) H5Fclose(w->file);
   w->file = -1;
 }

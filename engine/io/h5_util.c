@@ -236,6 +236,30 @@ int msc_h5_write_row(hid_t ds, hid_t mtype, hsize_t row, int rank, const hsize_t
   return rc;
 }
 
+int msc_h5_write_rows(hid_t ds, hid_t mtype, hsize_t row0, hsize_t n, const void *buf, const char *what,
+                      msc_error *err) {
+  if (n == 0) return 0;
+  hsize_t dims[1] = {row0 + n}, start[1] = {row0}, count[1] = {n};
+  MSC_H5(H5Dset_extent(ds, dims), "%s rows %llu..%llu", what, (unsigned long long)row0,
+         (unsigned long long)(row0 + n - 1));
+  hid_t fspace = H5Dget_space(ds);
+  if (fspace < 0) return msc_h5_fail(err, "H5Dget_space", "%s", what);
+  hid_t mspace = H5Screate_simple(1, count, NULL);
+  if (mspace < 0) {
+    msc_h5_fail(err, "H5Screate_simple", "%s", what);
+    H5Sclose(fspace);
+    return -1;
+  }
+  int rc = 0;
+  if (H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL) < 0)
+    rc = msc_h5_fail(err, "H5Sselect_hyperslab", "%s rows from %llu", what, (unsigned long long)row0);
+  else if (H5Dwrite(ds, mtype, mspace, fspace, H5P_DEFAULT, buf) < 0)
+    rc = msc_h5_fail(err, "H5Dwrite", "%s rows from %llu", what, (unsigned long long)row0);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  return rc;
+}
+
 hid_t msc_h5_fapl(msc_error *err) {
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   if (fapl < 0) return msc_h5_fail(err, "H5Pcreate", "file access properties");

@@ -137,7 +137,7 @@ static void *writer_main(void *arg) {
       guard_on(w, false);
       switch (kind) {
       case MSC_JOB_RECORD:
-        rc = msc_h5w_write_record(w, &job->rec, &err);
+        rc = msc_h5w_write_record(w, &job->rec, &job->clusters, &err);
         if (!rc) rc = flush_file(w, &err);
         break;
       case MSC_JOB_STAGE:
@@ -229,6 +229,7 @@ int msc_h5_open(const char *path, const msc_h5_meta *meta, bool resume, long kee
   for (int i = 0; i < MSC_N_STRESS; i++) w->stress[i] = -1;
   for (int i = 0; i < MSC_N_STAGE_SCALARS; i++) w->stage_scalar[i] = -1;
   for (int i = 0; i < MSC_N_STAGE_FORCES; i++) w->stage_force[i] = -1;
+  msc_h5w_clusters_init(w);
   if (pthread_create(&w->thread, NULL, writer_main, w)) {
     writer_free(w);
     return msc_error_set(err, "", "msc_h5_open %s: cannot start the writer thread", path);
@@ -316,6 +317,12 @@ int msc_h5_append_record(msc_h5_writer *w, const msc_record *rec, msc_error *err
     c->radius = c->position = c->velocity = c->force = c->force_suction = c->force_tension = c->torque = NULL;
   }
   if (bad) c->flags |= MSC_RECORD_NONFINITE;
+  c->liquid_clusters = c->gas_clusters = NULL; /* the caller's; their rows are copied below */
+  if (msc_cluster_rows_copy(&j->clusters, rec, err)) {
+    msc_job_free(j);
+    return -1;
+  }
+  j->bytes += (size_t)j->clusters.n * 24 + (size_t)j->clusters.n_refs * 4;
   msc_wqueue_push(&w->q, j);
   return 0;
 }

@@ -97,5 +97,6 @@ int msc_wqueue_status(msc_wqueue *q, msc_error *err) {
 void msc_job_free(msc_job *job) {
   if (!job) return;
   free(job->data);
+  free(job->clusters.data);
   free(job);
 }

@@ -94,6 +94,8 @@ static int cpu_create(const msc_lattice_params *lat, const msc_plan *plan, int d
                          lat->n[2]);
   }
   b->rho_ref = lat->rho_liquid_lat;
+  for (int d = 0; d < 3; d++) /* added (mpi, issue 10): geometry of a lattice that is not a window */
+    b->geo_period[d] = lat->boundary[d] == MSC_BOUNDARY_PERIODIC ? lat->n[d] : 0;
   *out = b;
   return 0;
 }

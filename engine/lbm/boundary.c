@@ -8,9 +8,7 @@
 #include "lbm/lattice.h"
 
 static double min_image(const msc_lbm *b, int d, double dx) {
-  const int nd = d == 0 ? b->nx : d == 1 ? b->ny : b->nz;
-  if (b->lat.boundary[d] == MSC_BOUNDARY_PERIODIC) dx -= nd * round(dx / nd);
-  return dx;
+  return msc_lbm_min_image(b, d, dx); /* mpi: the whole lattice's period (cpu_state.h) */
 }
 
 void msc_lbm_wall_velocity(const msc_lbm *b, int owner, const double xb[3], double uw[3]) {
@@ -30,23 +28,69 @@ void msc_lbm_wall_velocity(const msc_lbm *b, int owner, const double xb[3], doub
   }
 }
 
-static int32_t owner_of(const msc_lbm *b, int x, int y, int z) {
-  const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
-  for (int s = 0; s < b->n_spheres; s++) {
-    const msc_solid_sphere *sp = &b->spheres[s];
-    double r2 = 0;
-    for (int d = 0; d < 3; d++) {
-      const double dd = min_image(b, d, xc[d] - sp->center[d]);
-      r2 += dd * dd;
-    }
-    if (r2 < sp->radius * sp->radius) return s;
-  }
+/* the plane behind which cell (x,y,z) lies (first in order), or -1 */
+static int32_t plane_owner(const msc_lbm *b, int x, int y, int z) {
+  const double xc[3] = {msc_lbm_pos(b, 0, x), msc_lbm_pos(b, 1, y), msc_lbm_pos(b, 2, z)}; /* mpi */
   for (int p = 0; p < b->n_planes; p++) {
     const msc_solid_plane *pl = &b->planes[p];
     const double nx = pl->normal[0] * xc[0] + pl->normal[1] * xc[1] + pl->normal[2] * xc[2];
     if (nx < pl->offset) return b->n_spheres + p;
   }
   return -1;
+}
+
+/* mpi (issue 10): the first index of this lattice whose cell is whole-lattice cell k along axis d
+ * (cpu_state.h origin, geo_period); the next ones follow every geo_period cells (a window may hold a
+ * periodic plane twice). One rank: wrap(k) on periodic axes, k on wall axes. */
+static int local_first(const msc_lbm *b, int d, int k) {
+  const int p = b->geo_period[d];
+  int l = k - b->origin[d];
+  if (p > 0) {
+    l %= p;
+    if (l < 0) l += p;
+  }
+  return l;
+}
+
+/* Marks the cells whose centre lies inside sphere s (minimum image), looping over its bounding box only.
+ * Called for s = ns-1 down to 0 after the planes, so a cell gets the lowest-index sphere that holds it, and
+ * spheres win over planes: the same owner as testing every sphere, then every plane, at every cell. The box
+ * is in whole-lattice cells (mpi: a window of it maps them back with local_first). */
+static void stamp_sphere(msc_lbm *b, int s) {
+  const msc_solid_sphere *sp = &b->spheres[s];
+  const int n[3] = {b->nx, b->ny, b->nz};
+  int lo[3], hi[3], step[3];
+  for (int d = 0; d < 3; d++) {
+    lo[d] = (int)floor(sp->center[d] - sp->radius - 0.5);
+    hi[d] = (int)ceil(sp->center[d] + sp->radius - 0.5);
+    const int p = b->geo_period[d];
+    step[d] = p > 0 ? p : n[d];
+    if (p == 0) {
+      if (lo[d] < b->origin[d]) lo[d] = b->origin[d];
+      if (hi[d] > b->origin[d] + n[d] - 1) hi[d] = b->origin[d] + n[d] - 1;
+    } else if (hi[d] - lo[d] + 1 > p) {
+      lo[d] = 0, hi[d] = p - 1;
+    }
+  }
+  const double r2 = sp->radius * sp->radius;
+  for (int k = lo[2]; k <= hi[2]; k++)
+    for (int z = local_first(b, 2, k); z < n[2]; z += step[2]) {
+      const double dz = min_image(b, 2, msc_lbm_pos(b, 2, z) - sp->center[2]);
+      for (int j = lo[1]; j <= hi[1]; j++)
+        for (int y = local_first(b, 1, j); y < n[1]; y += step[1]) {
+          const double dy = min_image(b, 1, msc_lbm_pos(b, 1, y) - sp->center[1]);
+          for (int i = lo[0]; i <= hi[0]; i++)
+            for (int x = local_first(b, 0, i); x < n[0]; x += step[0]) {
+              const double dx = min_image(b, 0, msc_lbm_pos(b, 0, x) - sp->center[0]);
+              /* same sum order as before (x, y, z) so the test is bit-identical */
+              double rr = 0;
+              rr += dx * dx;
+              rr += dy * dy;
+              rr += dz * dz;
+              if (rr < r2) b->owner[msc_lbm_idx(b, x, y, z)] = s;
+            }
+        }
+    }
 }
 
 /* neighbour of (x,y,z) along e, or -1 beyond a wall face */
@@ -57,24 +101,39 @@ static long neighbour(const msc_lbm *b, int x, int y, int z, const int e[3]) {
   return (long)msc_lbm_idx(b, sx, sy, sz);
 }
 
-/* Newly uncovered cells (moving solids) get phi averaged over fluid neighbours, equilibrium h and g at the
- * neighbours' mean p* and the wall velocity (docs/model.md section 5.3). */
+/* phase content of cell c: the post-collision populations h[cur] that the next step streams out, the quantity
+ * the pull scheme conserves (bounce-back of h carries no wall correction) */
+static double phase_content(const msc_lbm *b, size_t c) {
+  double m = 0;
+  for (int a = 0; a < b->qp; a++) m += b->h[b->cur][(size_t)a * b->n + c];
+  return m;
+}
+
+/* adds dm of phase content to fluid cell c, spread over its populations by the lattice weights */
+static void add_phase_content(msc_lbm *b, const msc_velset *vp, size_t c, double dm) {
+  for (int a = 0; a < vp->q; a++) b->h[b->cur][(size_t)a * b->n + c] += vp->w[a] * dm;
+}
+
+/* Newly uncovered cells (moving solids) get phi averaged over the fluid neighbours' phase content,
+ * equilibrium h and g at the neighbours' mean p* and the wall velocity (docs/model.md section 5.3). The phase
+ * content is taken from those neighbours (each gives 1/cnt of its own, so the sum of phi is unchanged and no
+ * population turns negative). */
 static void refill(msc_lbm *b, const uint8_t *old_kind, int x, int y, int z, int32_t old_owner) {
   const size_t c = msc_lbm_idx(b, x, y, z), n = b->n;
   double phi_sum = 0, p_sum = 0;
+  long donor[18];
   int cnt = 0;
   for (int a = 1; a < 19; a++) {
     const long s = neighbour(b, x, y, z, msc_e19[a]);
     if (s < 0 || old_kind[s] == MSC_CELL_SOLID || b->kind[s] == MSC_CELL_SOLID) continue;
-    int sx = (int)(s % b->nx), sy = (int)((s / b->nx) % b->ny), sz = (int)(s / ((long)b->nx * b->ny));
     double pst = 0;
     for (int q = 0; q < b->q; q++) pst += b->g[b->cur][(size_t)q * n + (size_t)s];
     p_sum += pst;
-    if (b->two_phase) phi_sum += b->phi[msc_lbm_pad(b, sx, sy, sz)];
-    cnt++;
+    if (b->two_phase) phi_sum += phase_content(b, (size_t)s);
+    donor[cnt++] = s;
   }
   const double phi = cnt ? phi_sum / cnt : 0.0, pst = cnt ? p_sum / cnt : 0.0;
-  const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
+  const double xc[3] = {msc_lbm_pos(b, 0, x), msc_lbm_pos(b, 1, y), msc_lbm_pos(b, 2, z)}; /* mpi */
   double uw[3];
   msc_lbm_wall_velocity(b, old_owner, xc, uw);
   msc_velset v;
@@ -92,7 +151,27 @@ static void refill(msc_lbm *b, const uint8_t *old_kind, int x, int y, int z, int
       b->h[b->cur][(size_t)a * n + c] = vp.w[a] * phi * (1.0 + eu / vp.cs2);
     }
     b->phi[msc_lbm_pad(b, x, y, z)] = phi;
+    const double keep = cnt ? 1.0 - 1.0 / cnt : 1.0;
+    for (int k = 0; k < cnt; k++)
+      for (int a = 0; a < vp.q; a++) b->h[b->cur][(size_t)a * n + (size_t)donor[k]] *= keep;
   }
+}
+
+/* A newly covered cell hands its phase content to its fluid neighbours (equal shares), so the sum of phi over
+ * the fluid is unchanged when a grain moves (docs/model.md section 5.3). Returns what found no fluid
+ * neighbour. */
+static double book_covered(msc_lbm *b, const msc_velset *vp, int x, int y, int z) {
+  const size_t c = msc_lbm_idx(b, x, y, z);
+  const double m = phase_content(b, c);
+  long to[18];
+  int cnt = 0;
+  for (int a = 1; a < 19; a++) {
+    const long s = neighbour(b, x, y, z, msc_e19[a]);
+    if (s >= 0 && b->kind[s] != MSC_CELL_SOLID) to[cnt++] = s;
+  }
+  if (cnt == 0) return m;
+  for (int k = 0; k < cnt; k++) add_phase_content(b, vp, (size_t)to[k], m / cnt);
+  return 0.0;
 }
 
 int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
@@ -142,12 +221,11 @@ int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
 #pragma omp parallel for collapse(2) schedule(static)
   for (int z = 0; z < nz; z++)
     for (int y = 0; y < ny; y++)
-      for (int x = 0; x < nx; x++) {
-        const size_t c = msc_lbm_idx(b, x, y, z);
-        b->owner[c] = owner_of(b, x, y, z);
-        b->kind[c] = b->owner[c] >= 0 ? MSC_CELL_SOLID : MSC_CELL_FLUID;
-      }
-      /* fluid cells with a solid among the 26 neighbours take the boundary-aware path */
+      for (int x = 0; x < nx; x++) b->owner[msc_lbm_idx(b, x, y, z)] = plane_owner(b, x, y, z);
+  for (int s = ns - 1; s >= 0; s--) stamp_sphere(b, s);
+#pragma omp parallel for schedule(static)
+  for (size_t c = 0; c < n; c++) b->kind[c] = b->owner[c] >= 0 ? MSC_CELL_SOLID : MSC_CELL_FLUID;
+    /* fluid cells with a solid among the 26 neighbours take the boundary-aware path */
 #pragma omp parallel for collapse(2) schedule(static)
   for (int z = 0; z < nz; z++)
     for (int y = 0; y < ny; y++)
@@ -163,13 +241,39 @@ int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
         }
       }
   if (had_map) {
+    bool changed = false;
     for (int z = 0; z < nz; z++)
       for (int y = 0; y < ny; y++)
         for (int x = 0; x < nx; x++) {
           const size_t c = msc_lbm_idx(b, x, y, z);
-          if (old_kind[c] == MSC_CELL_SOLID && b->kind[c] != MSC_CELL_SOLID)
+          if (old_kind[c] == MSC_CELL_SOLID && b->kind[c] != MSC_CELL_SOLID) {
             refill(b, old_kind, x, y, z, old_owner[c]);
+            changed = true;
+          }
         }
+    if (b->two_phase) {
+      msc_velset vp;
+      msc_velset_get(b->lat.phase_lattice, &vp);
+      double stranded = 0;
+      for (int z = 0; z < nz; z++)
+        for (int y = 0; y < ny; y++)
+          for (int x = 0; x < nx; x++) {
+            const size_t c = msc_lbm_idx(b, x, y, z);
+            if (old_kind[c] != MSC_CELL_SOLID && b->kind[c] == MSC_CELL_SOLID) {
+              stranded += book_covered(b, &vp, x, y, z);
+              changed = true;
+            }
+          }
+      /* a covered cell with no fluid neighbour (a pore closed in one step): its content goes to all fluid */
+      if (stranded != 0.0) {
+        size_t fluid = 0;
+        for (size_t c = 0; c < n; c++) fluid += b->kind[c] != MSC_CELL_SOLID;
+        for (size_t c = 0; c < n && fluid; c++)
+          if (b->kind[c] != MSC_CELL_SOLID) add_phase_content(b, &vp, c, stranded / (double)fluid);
+      }
+    }
+    /* phi is gathered again with the new map, so the next collision sees the booked contents */
+    if (changed) b->phi_fresh = false;
     free(old_kind);
     free(old_owner);
   }

@@ -5,6 +5,7 @@
 #ifndef MSC_LBM_CPU_STATE_H
 #define MSC_LBM_CPU_STATE_H
 
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -58,6 +59,13 @@ struct msc_backend {
   size_t *link_start;
   double rho_ref; /* mean density, reference of the body force (docs/model.md section 3) */
   long step;
+  /* added (mpi, issue 10; engine/lbm/subdomain.c): where this lattice sits in the whole one, for the
+   * geometry of solids only. Cell i of axis d has its centre at wrap(i + origin[d]) + 1/2 of the whole
+   * lattice, and distances wrap with period geo_period[d] (0: not periodic). One rank: origin 0 and the
+   * lattice's own periods, so the arithmetic is that of a lattice that is not a window. */
+  int origin[3];
+  int geo_period[3];
+  int kernel_variant; /* MSC_LBM_KERNEL_* of step_bulk.h: 0 = bulk fast path (default), 1 = generic only */
 };
 
 typedef struct msc_backend msc_lbm;
@@ -85,6 +93,22 @@ static inline size_t msc_lbm_pad(const msc_lbm *b, int x, int y, int z) {
 }
 static inline size_t msc_lbm_idx(const msc_lbm *b, int x, int y, int z) {
   return (size_t)x + (size_t)b->nx * ((size_t)y + (size_t)b->ny * (size_t)z);
+}
+/* added (mpi, issue 10): centre of cell i along axis d in whole-lattice coordinates (see origin) */
+static inline double msc_lbm_pos(const msc_lbm *b, int d, int i) {
+  int g = i + b->origin[d];
+  const int p = b->geo_period[d];
+  if (p > 0) {
+    g %= p;
+    if (g < 0) g += p;
+  }
+  return (double)g + 0.5;
+}
+/* added (mpi, issue 10): a distance along axis d, minimum image on periodic axes */
+static inline double msc_lbm_min_image(const msc_lbm *b, int d, double dx) {
+  const int p = b->geo_period[d];
+  if (p > 0) dx -= p * round(dx / p);
+  return dx;
 }
 static inline double msc_lbm_rho(const msc_lbm *b, double phi) {
   return b->lat.rho_gas_lat + phi * (b->lat.rho_liquid_lat - b->lat.rho_gas_lat);

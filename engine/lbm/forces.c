@@ -3,7 +3,10 @@
  * links, F_cap = sum (2 w_a / cs2) T e_a, T = kappa grad(phi) grad(phi) - psi I. The pressure and viscous
  * parts are reported separately with the same link quadrature. Each link value is extrapolated from the fluid
  * node x_f (and x_f - e_a) to the wall point x_f + e_a/2, which removes the first-order error of evaluating
- * the stresses half a link away from the wall. */
+ * the stresses half a link away from the wall. The coupling force (force_coupling, fed to the DEM) keeps the
+ * momentum exchange at the fluid node, unextrapolated: that is the momentum the fluid loses, so fluid +
+ * grains conserve momentum (measured: a settling sphere gains momentum from nothing with the extrapolated
+ * one). */
 #include <math.h>
 #include <string.h>
 
@@ -12,6 +15,7 @@
 
 typedef struct link_terms {
   double total[3], pressure[3], viscous[3];
+  double exchange[3]; /* the momentum-exchange part of total (the rest is capillary) */
 } link_terms;
 
 /* the link quantities of direction a evaluated with the state of fluid cell c */
@@ -55,6 +59,7 @@ static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, con
     const double me = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
     const double cap = wq * (kappa * grad[d] * ge - psi * e[d]);
     t->total[d] = me + cap;
+    t->exchange[d] = me;
     t->pressure[d] = wq * p * e[d];
     t->viscous[d] = -wq * (sig[d][0] * e[0] + sig[d][1] * e[1] + sig[d][2] * e[2]);
   }
@@ -67,13 +72,15 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
   msc_velset_get(b->lat.lattice, &v);
   for (int s = 0; s < ns; s++) {
     double F[3] = {0, 0, 0}, Fp[3] = {0, 0, 0}, Fv[3] = {0, 0, 0}, M[3] = {0, 0, 0};
+    double Fc[3] = {0, 0, 0}, Mc[3] = {0, 0, 0}; /* coupling: exchange at the fluid node (backend.h) */
     const msc_solid_sphere *sp = &b->spheres[s];
     for (size_t k = b->link_start[s]; k < b->link_start[s + 1]; k++) {
       const size_t c = b->links[k].cell;
       const int a = b->links[k].a;
       const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
                 z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
-      const double xb[3] = {x + 0.5 + 0.5 * v.e[a][0], y + 0.5 + 0.5 * v.e[a][1], z + 0.5 + 0.5 * v.e[a][2]};
+      const double xb[3] = {msc_lbm_pos(b, 0, x) + 0.5 * v.e[a][0], msc_lbm_pos(b, 1, y) + 0.5 * v.e[a][1],
+                            msc_lbm_pos(b, 2, z) + 0.5 * v.e[a][2]}; /* mpi: whole-lattice coordinates */
       double uw[3];
       msc_lbm_wall_velocity(b, s, xb, uw);
       link_terms t0, t1;
@@ -88,34 +95,40 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
         back_fluid = b->kind[cb] != MSC_CELL_SOLID;
       }
       link_terms lt = t0;
+      double lc[3] = {t0.total[0], t0.total[1], t0.total[2]};
       if (back_fluid) {
         terms_at(b, &v, cb, a, uw, &t1);
         for (int d = 0; d < 3; d++) {
           lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
           lt.pressure[d] = 1.5 * t0.pressure[d] - 0.5 * t1.pressure[d];
           lt.viscous[d] = 1.5 * t0.viscous[d] - 0.5 * t1.viscous[d];
+          lc[d] = lt.total[d] - (1.5 * t0.exchange[d] - 0.5 * t1.exchange[d]) + t0.exchange[d];
         }
       }
       for (int d = 0; d < 3; d++) {
         F[d] += lt.total[d];
         Fp[d] += lt.pressure[d];
         Fv[d] += lt.viscous[d];
+        Fc[d] += lc[d];
       }
       double r[3];
       for (int d = 0; d < 3; d++) {
-        const int nd = d == 0 ? b->nx : d == 1 ? b->ny : b->nz;
-        r[d] = xb[d] - sp->center[d];
-        if (b->lat.boundary[d] == MSC_BOUNDARY_PERIODIC) r[d] -= nd * round(r[d] / nd);
+        r[d] = msc_lbm_min_image(b, d, xb[d] - sp->center[d]); /* mpi: the whole lattice's period */
       }
       M[0] += r[1] * lt.total[2] - r[2] * lt.total[1];
       M[1] += r[2] * lt.total[0] - r[0] * lt.total[2];
       M[2] += r[0] * lt.total[1] - r[1] * lt.total[0];
+      Mc[0] += r[1] * lc[2] - r[2] * lc[1];
+      Mc[1] += r[2] * lc[0] - r[0] * lc[2];
+      Mc[2] += r[0] * lc[1] - r[1] * lc[0];
     }
     for (int d = 0; d < 3; d++) {
       out->force[3 * s + d] = F[d];
       if (out->force_pressure) out->force_pressure[3 * s + d] = Fp[d];
       if (out->force_viscous) out->force_viscous[3 * s + d] = Fv[d];
       if (out->torque) out->torque[3 * s + d] = M[d];
+      if (out->force_coupling) out->force_coupling[3 * s + d] = Fc[d];
+      if (out->torque_coupling) out->torque_coupling[3 * s + d] = Mc[d];
     }
   }
 }

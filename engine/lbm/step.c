@@ -9,6 +9,7 @@
 #include "lbm/cpu_state.h"
 #include "lbm/kernel_params.h"
 #include "lbm/lattice.h"
+#include "lbm/step_bulk.h"
 
 #define MSC_INLINE static inline __attribute__((always_inline))
 
@@ -32,7 +33,8 @@ MSC_INLINE void pull_slow(const msc_lbm *b, const int Q, const bool hydro, const
       double v = src[(size_t)ao * n + c];
       if (hydro) {
         /* wall velocity at the link midpoint, x_c - e_a / 2 */
-        const double xb[3] = {x + 0.5 - 0.5 * ex, y + 0.5 - 0.5 * ey, z + 0.5 - 0.5 * ez};
+        const double xb[3] = {msc_lbm_pos(b, 0, x) - 0.5 * ex, msc_lbm_pos(b, 1, y) - 0.5 * ey,
+                              msc_lbm_pos(b, 2, z) - 0.5 * ez}; /* mpi: whole-lattice coordinates */
         double uw[3];
         msc_lbm_wall_velocity(b, b->owner[s], xb, uw);
         v += 2.0 * MSC_W(Q, a) * (ex * uw[0] + ey * uw[1] + ez * uw[2]) / MSC_CS2(Q);
@@ -248,11 +250,17 @@ MSC_INLINE double link_dphi(const msc_lbm *b, const int Q, const bool fast, size
  * g carries momentum per unit mass, so the momentum N_a = e_a (g*_a(x) + g_abar(x)) that crosses the face
  * towards x + e_a (g*_a leaving, g_abar arriving) is per unit mass too. Booking it with the face density
  * (rho(x) + rho(x + e_a))/2 instead of rho(x) makes the momentum of the two fluids conservative link by link;
- * the difference is the force F_link = -sum_a (rho(x + e_a) - rho(x))/2 e_a (g*_a(x) + g_abar(x)), which is
- * the discretely conservative form of -p* cs2 grad rho + nu (grad u + grad u^T).grad rho. g*_a depends on the
- * force through m1* = j + F/rho: g*_a = g*_a(F_other) + 3 w_a e_a.F_link/rho (the second-order forcing
- * terms, O(u F), are left out), so F_link solves the 3 x 3 system (I - K) F_link = F_link(F_other),
- * K = -(3 drho / (2 rho)) sum_a w_a dphi_a e_a e_a. In a bulk phase (all dphi = 0) F_link = 0, one pass. */
+ * the difference is the force F_link = hd sum_a dphi_a e_a (g*_a(x) + g_abar(x)), hd = -drho/2, the
+ * discretely conservative form of -p* cs2 grad rho + nu (grad u + grad u^T).grad rho. g*_a is the
+ * post-collision population with the total force F0 + F_link; linearised in F_link about F0 (both collisions
+ * give the same derivative): g*_a(F0 + d) = g*_a(F0) + (w_a/rho) [3 e_a.d + 9 (e_a.ut)(e_a.d) - 3 ut.d] +
+ * O(d^2 / rho^2), ut = u(F0) + (1 - omega/2) F0 / (2 rho). So F_link solves the 3 x 3 linear system
+ * (I - J) F_link = hd f0,  f0 = sum_a dphi_a e_a (g*_a(F0) + g_abar),
+ * J_ij = (hd/rho) sum_a w_a dphi_a e_ai [3 e_aj + 9 (e_a.ut) e_aj - 3 ut_j].
+ * The ut terms (the O(u F) dependence through the second-order forcing and u u) were left out before
+ * 2026-12-12 11:40: the flux booked by the link force then differed from the flux streamed, a spurious
+ * interface force of ~7 % of G h in the layered Poiseuille (scheme error 4.3 % at mu ratio 10; docs/model.md
+ * 11). Only the O(F_link^2 / rho^2) term is left out. A bulk cell (all dphi = 0) has F_link = 0. */
 MSC_INLINE void cell_forces_moments(const msc_lbm *b, const msc_kparams *k, const int Q, const bool mrt,
                                     const bool fast, const bool two_phase, const double *g, size_t pc, int x,
                                     int y, int z, double phi, const double grad[3], double lap,
@@ -263,7 +271,10 @@ MSC_INLINE void cell_forces_moments(const msc_lbm *b, const msc_kparams *k, cons
   if (link_dphi(b, Q, fast, pc, x, y, z, dphi) < 1e-12) return;
   double gst[27];
   hydro_collide(Q, mrt, g, s, gst);
-  double f[3] = {0, 0, 0}, K[6] = {0, 0, 0, 0, 0, 0};
+  const double fu = (1.0 - 0.5 * s->omega) * 0.5 / s->rho;
+  const double ut[3] = {s->u[0] + fu * s->F[0], s->u[1] + fu * s->F[1], s->u[2] + fu * s->F[2]};
+  /* f0; T_ij = sum w dphi e_i e_j (3 + 9 e.ut) (symmetric); v_i = sum w dphi e_i */
+  double f[3] = {0, 0, 0}, T[6] = {0, 0, 0, 0, 0, 0}, v[3] = {0, 0, 0};
   for (int a = 1; a < Q; a++) {
     const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
     const double q = dphi[a] * (gst[a] + g[MSC_OPP(Q, a)]);
@@ -271,25 +282,35 @@ MSC_INLINE void cell_forces_moments(const msc_lbm *b, const msc_kparams *k, cons
     f[1] += ey * q;
     f[2] += ez * q;
     const double wd = MSC_W(Q, a) * dphi[a];
-    K[0] += wd * ex * ex;
-    K[1] += wd * ey * ey;
-    K[2] += wd * ez * ez;
-    K[3] += wd * ex * ey;
-    K[4] += wd * ex * ez;
-    K[5] += wd * ey * ez;
+    const double wt = wd * (3.0 + 9.0 * (ex * ut[0] + ey * ut[1] + ez * ut[2]));
+    T[0] += wt * ex * ex;
+    T[1] += wt * ey * ey;
+    T[2] += wt * ez * ez;
+    T[3] += wt * ex * ey;
+    T[4] += wt * ex * ez;
+    T[5] += wt * ey * ez;
+    v[0] += wd * ex;
+    v[1] += wd * ey;
+    v[2] += wd * ez;
   }
-  const double hd = -0.5 * k->drho, kc = -1.5 * k->drho / s->rho;
-  /* (I - K) Fl = hd f, K = kc sum w dphi e e (symmetric) */
-  const double a00 = 1 - kc * K[0], a11 = 1 - kc * K[1], a22 = 1 - kc * K[2], a01 = -kc * K[3],
-               a02 = -kc * K[4], a12 = -kc * K[5];
+  const double hd = -0.5 * k->drho, hr = hd / s->rho;
+  /* A = I - J, J_ij = hr (T_ij - 3 v_i ut_j) (not symmetric) */
+  const double A00 = 1 - hr * (T[0] - 3 * v[0] * ut[0]), A01 = -hr * (T[3] - 3 * v[0] * ut[1]),
+               A02 = -hr * (T[4] - 3 * v[0] * ut[2]);
+  const double A10 = -hr * (T[3] - 3 * v[1] * ut[0]), A11 = 1 - hr * (T[1] - 3 * v[1] * ut[1]),
+               A12 = -hr * (T[5] - 3 * v[1] * ut[2]);
+  const double A20 = -hr * (T[4] - 3 * v[2] * ut[0]), A21 = -hr * (T[5] - 3 * v[2] * ut[1]),
+               A22 = 1 - hr * (T[2] - 3 * v[2] * ut[2]);
   const double r0 = hd * f[0], r1 = hd * f[1], r2 = hd * f[2];
-  const double c00 = a11 * a22 - a12 * a12, c01 = a02 * a12 - a01 * a22, c02 = a01 * a12 - a02 * a11;
-  const double c11 = a00 * a22 - a02 * a02, c12 = a01 * a02 - a00 * a12, c22 = a00 * a11 - a01 * a01;
-  const double idet = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02);
+  /* Cramer's rule: inverse = adjugate / det */
+  const double C00 = A11 * A22 - A12 * A21, C01 = A02 * A21 - A01 * A22, C02 = A01 * A12 - A02 * A11;
+  const double C10 = A12 * A20 - A10 * A22, C11 = A00 * A22 - A02 * A20, C12 = A02 * A10 - A00 * A12;
+  const double C20 = A10 * A21 - A11 * A20, C21 = A01 * A20 - A00 * A21, C22 = A00 * A11 - A01 * A10;
+  const double idet = 1.0 / (A00 * C00 + A01 * C10 + A02 * C20);
   double Fl[3];
-  Fl[0] = idet * (c00 * r0 + c01 * r1 + c02 * r2);
-  Fl[1] = idet * (c01 * r0 + c11 * r1 + c12 * r2);
-  Fl[2] = idet * (c02 * r0 + c12 * r1 + c22 * r2);
+  Fl[0] = idet * (C00 * r0 + C01 * r1 + C02 * r2);
+  Fl[1] = idet * (C10 * r0 + C11 * r1 + C12 * r2);
+  Fl[2] = idet * (C20 * r0 + C21 * r1 + C22 * r2);
   add_force(s, Fl);
 }
 
@@ -339,15 +360,22 @@ MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt) {
   const double *gs = b->g[b->cur], *hs = QP ? b->h[b->cur] : NULL;
   double *gd = b->g[1 - b->cur], *hd = QP ? b->h[1 - b->cur] : NULL;
   const uint8_t *kind = b->kind;
+  msc_bulk bk; /* lbmperf: cells with no solid neighbour go through step_bulk.c (bit-identical) */
+  const bool bulk = msc_lbm_bulk_prepare(b, &bk);
 #pragma omp parallel for collapse(2) schedule(static) if (b->n >= MSC_LBM_OMP_MIN_CELLS)
   for (int z = 0; z < nz; z++) {
     for (int y = 0; y < ny; y++) {
       const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
       const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
+      if (bulk) {
+        msc_lbm_bulk_row(&bk, y, z, gs, gd, hs, hd);
+        if (!kind) continue; /* no solid map: the bulk path did the whole row */
+      }
       for (int x = 0; x < nx; x++) {
         const size_t c = row + (size_t)x;
         if (kind && kind[c] == MSC_CELL_SOLID) continue;
         const bool fast = row_inner && x >= 1 && x <= nx - 2 && (!kind || kind[c] == MSC_CELL_FLUID);
+        if (bulk && (!kind || kind[c] == MSC_CELL_FLUID)) continue;
         if (fast)
           cell_update(b, &k, Q, QP, mrt, true, c, x, y, z, gs, gd, hs, hd);
         else
@@ -362,16 +390,23 @@ MSC_INLINE void gather_phi(msc_lbm *b, const int QP) {
   const int nx = b->nx, ny = b->ny, nz = b->nz;
   const double *hs = b->h[b->cur];
   const uint8_t *kind = b->kind;
+  msc_bulk bk; /* lbmperf: cells with no solid neighbour go through step_bulk.c (bit-identical) */
+  const bool bulk = msc_lbm_bulk_prepare(b, &bk);
 #pragma omp parallel for collapse(2) schedule(static) if (b->n >= MSC_LBM_OMP_MIN_CELLS)
   for (int z = 0; z < nz; z++) {
     for (int y = 0; y < ny; y++) {
       const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
       const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
       const size_t prow = msc_lbm_pad(b, 0, y, z);
+      if (bulk) {
+        msc_lbm_bulk_phi_row(&bk, y, z, hs, b->phi);
+        if (!kind) continue; /* no solid map: the bulk path did the whole row */
+      }
       for (int x = 0; x < nx; x++) {
         const size_t c = row + (size_t)x;
         if (kind && kind[c] == MSC_CELL_SOLID) continue;
         const bool fast = row_inner && x >= 1 && x <= nx - 2 && (!kind || kind[c] == MSC_CELL_FLUID);
+        if (bulk && (!kind || kind[c] == MSC_CELL_FLUID)) continue;
         double h[15];
         if (fast)
           pull(b, QP, false, true, hs, c, x, y, z, h);

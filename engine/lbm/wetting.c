@@ -42,9 +42,7 @@ static void solid_geometry(const msc_lbm *b, int owner, const double xc[3], doub
     const msc_solid_sphere *s = &b->spheres[owner];
     double r[3], rn = 0;
     for (int d = 0; d < 3; d++) {
-      const int nd = d == 0 ? b->nx : d == 1 ? b->ny : b->nz;
-      r[d] = xc[d] - s->center[d];
-      if (b->lat.boundary[d] == MSC_BOUNDARY_PERIODIC) r[d] -= nd * round(r[d] / nd);
+      r[d] = msc_lbm_min_image(b, d, xc[d] - s->center[d]); /* mpi: the whole lattice's period */
       rn += r[d] * r[d];
     }
     rn = sqrt(rn);
@@ -94,7 +92,9 @@ int msc_lbm_build_ghosts(msc_lbm *b, msc_error *err) {
             continue;
           }
           msc_ghost *gh = &b->ghosts[k++];
-          const double xc[3] = {x + 0.5, y + 0.5, z + 0.5};
+          /* mpi: whole-lattice coordinates; corner indices go back to this lattice relative to (x, y, z) */
+          const double xc[3] = {msc_lbm_pos(b, 0, x), msc_lbm_pos(b, 1, y), msc_lbm_pos(b, 2, z)};
+          const int rel[3] = {x - (int)floor(xc[0]), y - (int)floor(xc[1]), z - (int)floor(xc[2])};
           double nw[3], depth, cth;
           solid_geometry(b, b->owner[c], xc, nw, &depth, &cth);
           double dist = fmax(depth, 0.0) + MSC_WETTING_PROBE_BEYOND;
@@ -111,8 +111,9 @@ int msc_lbm_build_ghosts(msc_lbm *b, msc_error *err) {
           gh->n_corners = 0;
           for (int m = 0; m < 8; m++) {
             const int o[3] = {m & 1, (m >> 1) & 1, (m >> 2) & 1};
-            const int cx = wrap_axis(b, 0, i0[0] + o[0]), cy = wrap_axis(b, 1, i0[1] + o[1]),
-                      cz = wrap_axis(b, 2, i0[2] + o[2]);
+            const int cx = wrap_axis(b, 0, i0[0] + o[0] + rel[0]),
+                      cy = wrap_axis(b, 1, i0[1] + o[1] + rel[1]),
+                      cz = wrap_axis(b, 2, i0[2] + o[2] + rel[2]);
             if (cx < 0 || cy < 0 || cz < 0 || !is_fluid(b, cx, cy, cz)) continue;
             const double w = (o[0] ? f[0] : 1 - f[0]) * (o[1] ? f[1] : 1 - f[1]) * (o[2] ? f[2] : 1 - f[2]);
             if (w <= 1e-12) continue;

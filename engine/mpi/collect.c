@@ -51,23 +51,24 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
   r->finite = s[6] > 0.5;
 
   if (n_spheres <= 0) return 0;
-  double *arrays[4] = {r->force, r->force_pressure, r->force_viscous, r->torque};
-  int present[4], n_present = 0;
-  for (int k = 0; k < 4; k++) {
+  double *arrays[6] = {r->force,  r->force_pressure, r->force_viscous,
+                       r->torque, r->force_coupling, r->torque_coupling};
+  int present[6], n_present = 0;
+  for (int k = 0; k < 6; k++) {
     present[k] = arrays[k] != NULL;
     n_present += present[k];
   }
   /* all ranks must agree on which arrays take part: the minimum of present and of -present (the maximum)
    * tell every rank the same thing, so all refuse together rather than some waiting in MPI_Reduce */
-  int flags[8], agree[8];
-  for (int k = 0; k < 4; k++) {
+  int flags[12], agree[12];
+  for (int k = 0; k < 6; k++) {
     flags[k] = present[k];
-    flags[4 + k] = -present[k];
+    flags[6 + k] = -present[k];
   }
-  if ((rc = MPI_Allreduce(flags, agree, 8, MPI_INT, MPI_MIN, comm)) != MPI_SUCCESS)
+  if ((rc = MPI_Allreduce(flags, agree, 12, MPI_INT, MPI_MIN, comm)) != MPI_SUCCESS)
     return mpi_fail(err, "MPI_Allreduce", rc);
-  for (int k = 0; k < 4; k++)
-    if (agree[k] != -agree[4 + k])
+  for (int k = 0; k < 6; k++)
+    if (agree[k] != -agree[6 + k])
       return msc_error_set(err, "", "force array %d is present on some ranks only", k);
   if (!n_present) return 0;
   const size_t per = 3 * (size_t)n_spheres, total = per * (size_t)n_present;
@@ -76,7 +77,7 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
   if (!buf) return msc_error_set(err, "", "out of memory for %zu force values", total);
   double *packed = buf, *sum = buf + total;
   size_t o = 0;
-  for (int k = 0; k < 4; k++)
+  for (int k = 0; k < 6; k++)
     if (present[k]) {
       memcpy(packed + o, arrays[k], per * sizeof *packed);
       o += per;
@@ -88,7 +89,7 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
     return mpi_fail(err, "MPI_Reduce/MPI_Bcast of forces", rc);
   }
   o = 0;
-  for (int k = 0; k < 4; k++)
+  for (int k = 0; k < 6; k++)
     if (present[k]) {
       memcpy(arrays[k], sum + o, per * sizeof *sum);
       o += per;

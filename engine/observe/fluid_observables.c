@@ -133,6 +133,24 @@ int msc_fluid_suction(const msc_cluster_grid *grid, const double *phi, const dou
   return rc;
 }
 
+int msc_fluid_sharp_volume(const msc_cluster_grid *grid, const double *phi, double width_lat,
+                           double *volume_cells, msc_error *err) {
+  if (!grid || !phi || !volume_cells) return msc_error_set(err, "", "msc_fluid_sharp_volume: NULL argument");
+  if (!(width_lat > 0.0)) return msc_error_set(err, "", "msc_fluid_sharp_volume: width %g <= 0", width_lat);
+  const size_t n = (size_t)grid->n[0] * grid->n[1] * grid->n[2];
+  /* phi within 1e-12 of 0 or 1 is a bulk cell (|d| > 6.9 W): clamped so artanh stays finite */
+  const double eps = 1e-12;
+  double v = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    if (grid->solid && grid->solid[i]) continue;
+    const double p = fmin(fmax(phi[i], eps), 1.0 - eps);
+    const double d = 0.5 * width_lat * atanh(1.0 - 2.0 * p);
+    v += fmin(fmax(0.5 - d, 0.0), 1.0);
+  }
+  *volume_cells = v;
+  return 0;
+}
+
 int msc_fluid_observe(const msc_cluster_grid *grid, const double *phi, const double *pressure,
                       const msc_lattice_params *lat, msc_fluid_obs *out, msc_error *err) {
   if (!grid || !phi || !lat || !out) return msc_error_set(err, "", "msc_fluid_observe: NULL argument");

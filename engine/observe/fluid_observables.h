@@ -43,6 +43,15 @@ int msc_fluid_suction(const msc_cluster_grid *grid, const double *phi, const dou
                       const msc_clusters *liquid, const msc_clusters *gas, double *suction_lat,
                       msc_error *err);
 
+/* Volume of the liquid body bounded by the phi = 1/2 surface (lattice cells^3): every fluid cell counts the
+ * sharp fraction clamp(1/2 - d, 0, 1) of its signed distance d = (W/2) artanh(1 - 2 phi) to that surface,
+ * read off the equilibrium profile phi = (1 - tanh(2 d / W)) / 2 (docs/observables.md, "Sharp volume").
+ * Unlike sum(phi) it does not count the diffuse interface's excess where the interface is curved or meets a
+ * solid at theta != 90 deg (there sum(phi) exceeds the sharp volume by pi^2 W^2 cot(theta) / 96 per unit
+ * length of contact line). */
+int msc_fluid_sharp_volume(const msc_cluster_grid *grid, const double *phi, double width_lat,
+                           double *volume_cells, msc_error *err);
+
 typedef struct msc_fluid_obs {
   double volume_liquid; /* m^3: sum of phi over fluid cells, times dx^3 */
   double volume_void;   /* m^3: fluid (non-solid) cells times dx^3 */

@@ -87,7 +87,8 @@ int msc_run_restore(msc_run_ctx *c, msc_error *err) {
     /* the lattice blob holds distributions and phi, not the solid map: put the solids where the checkpoint
      * had them first (grains may have moved, walls may be gone), then overwrite the fields */
     if ((rc = msc_run_build_solids(c, err))) goto done;
-    if (c->plan.solids && (rc = c->ops->set_solids(c->backend, &c->solids, err))) goto done;
+    if ((c->plan.solids || c->plan.wetting) && (rc = c->ops->set_solids(c->backend, &c->solids, err)))
+      goto done;
     if ((rc = c->ops->load_state(c->backend, ck.lattice_state, ck.lattice_size, err))) goto done;
     if ((rc = msc_run_refresh_solid(c, err))) goto done;
   }

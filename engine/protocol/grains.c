@@ -1,6 +1,7 @@
 /* Driving the grains from the protocol: the clock of DEM-only runs, DEM sub-cycles inside a lattice step, the
  * two-way coupling (fluid forces to DEM, moved spheres back to the lattice), wall removal and compaction. */
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 #include "protocol/run_ctx.h"
@@ -46,10 +47,20 @@ int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
   red.force_pressure = c->force_p_lat;
   red.force_viscous = c->force_v_lat;
   red.torque = c->torque_lat;
+  /* the DEM takes the momentum the fluid hands over (backend.h, force_coupling: exact action-reaction, so a
+   * settling grain reaches the Stokes velocity); a backend that does not fill it leaves the NAN marks and the
+   * reported force is used instead */
+  const int n3 = 3 * c->n_grains;
+  for (int i = 0; i < n3; i++) c->force_si[i] = c->torque_si[i] = NAN;
+  red.force_coupling = c->force_si;
+  red.torque_coupling = c->torque_si;
   if (c->ops->reduce(c->backend, &red, err)) return -1;
-  for (int i = 0; i < 3 * c->n_grains; i++) {
-    c->force_si[i] = c->force_lat[i] * c->lat.force_scale_si;
-    c->torque_si[i] = c->torque_lat[i] * c->lat.force_scale_si * c->lat.dx_si;
+  const bool coupled = n3 > 0 && !isnan(c->force_si[0]);
+  for (int i = 0; i < n3; i++) {
+    const double f = coupled ? c->force_si[i] : c->force_lat[i];
+    const double m = coupled ? c->torque_si[i] : c->torque_lat[i];
+    c->force_si[i] = f * c->lat.force_scale_si;
+    c->torque_si[i] = m * c->lat.force_scale_si * c->lat.dx_si;
   }
   if (msc_dem_advance(c->dem, c->dt_si, c->dem_substeps, c->force_si, c->torque_si, err)) return -1;
   copy_grain_state(c);

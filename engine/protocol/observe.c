@@ -47,6 +47,7 @@ static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   o->suction = NAN;
   o->n_liquid_clusters = o->n_gas_clusters = 0;
   o->regime = MSC_REGIME_DRY;
+  c->have_clusters = false;
   if (!c->plan.phase_field || !o->finite) return 0;
   if (c->ops->fetch_field(c->backend, MSC_FIELD_PHI, c->phi, err)) return -1;
   if (c->ops->fetch_field(c->backend, MSC_FIELD_PRESSURE, c->pressure, err)) return -1;
@@ -60,22 +61,22 @@ static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   grid.solid = c->solid;
   grid.solid_owner = c->owner;
   grid.n_grains = c->n_grains;
-  msc_clusters liquid, gas;
-  memset(&liquid, 0, sizeof liquid);
-  memset(&gas, 0, sizeof gas);
-  if (msc_clusters_find(&grid, c->phi, true, &liquid, err)) return -1;
-  if (msc_clusters_find(&grid, c->phi, false, &gas, err)) {
-    msc_clusters_free(&liquid);
+  /* the clusters stay in the context until the next observation: the record's /clusters rows (io_stab) */
+  msc_clusters *liquid = &c->liquid_clusters, *gas = &c->gas_clusters;
+  msc_clusters_free(liquid);
+  msc_clusters_free(gas);
+  if (msc_clusters_find(&grid, c->phi, true, liquid, err)) return -1;
+  if (msc_clusters_find(&grid, c->phi, false, gas, err)) {
+    msc_clusters_free(liquid);
     return -1;
   }
-  o->n_liquid_clusters = liquid.count;
-  o->n_gas_clusters = gas.count;
-  o->regime = msc_regime_classify(&liquid, &gas);
+  o->n_liquid_clusters = liquid->count;
+  o->n_gas_clusters = gas->count;
+  o->regime = msc_regime_classify(liquid, gas);
   double suction_lat = NAN;
-  int rc = msc_fluid_suction(&grid, c->phi, c->pressure, &liquid, &gas, &suction_lat, err);
-  msc_clusters_free(&liquid);
-  msc_clusters_free(&gas);
+  int rc = msc_fluid_suction(&grid, c->phi, c->pressure, liquid, gas, &suction_lat, err);
   if (rc) return -1;
+  c->have_clusters = true;
   o->suction = suction_lat * lat->pressure_scale_si;
   return 0;
 }
@@ -151,6 +152,11 @@ int msc_run_emit_record(msc_run_ctx *c, msc_error *err) {
   r.n_gas_clusters = o->n_gas_clusters;
   r.regime = o->regime;
   r.flags = o->finite ? 0u : MSC_RECORD_NONFINITE;
+  if (c->have_clusters && c->plan.clusters) { /* io_stab: /clusters rows, unless record.clusters is false */
+    r.liquid_clusters = &c->liquid_clusters;
+    r.gas_clusters = &c->gas_clusters;
+    r.cluster_cell_volume = c->lat.volume_scale_si;
+  }
   if (msc_h5_append_record(c->h5, &r, err)) return -1;
   c->cur.seq++;
   if (c->opt->cb.on_record) c->opt->cb.on_record(c->opt->cb.user, &r);

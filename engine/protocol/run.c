@@ -208,7 +208,8 @@ static int start_lattice(msc_run_ctx *c, msc_error *err) {
                      err))
     return -1;
   if (msc_run_build_solids(c, err)) return -1;
-  if (c->plan.solids && c->ops->set_solids(c->backend, &c->solids, err)) return -1;
+  /* also without a solid map: set_solids carries the contact angles of wall domain faces (plan.wetting) */
+  if ((c->plan.solids || c->plan.wetting) && c->ops->set_solids(c->backend, &c->solids, err)) return -1;
   if (msc_run_refresh_solid(c, err)) return -1;
   double *phi0 = NULL;
   if (c->plan.phase_field) {
@@ -299,6 +300,8 @@ static void destroy_ctx(msc_run_ctx *c) {
   free(c->torque_si);
   free(c->prev_force_si);
   free(c->wall_removed);
+  msc_clusters_free(&c->liquid_clusters); /* io_stab: kept for /clusters */
+  msc_clusters_free(&c->gas_clusters);
   msc_scene_free(&c->scene);
 }
 
@@ -348,7 +351,10 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
     *status = MSC_RUN_REFUSED;
     return -1;
   }
-  if (c->plan.lattice) {
+  if (c->plan.lattice && c->opt->backend) { /* added (mpi, issue 10): a caller's backend */
+    c->ops = c->opt->backend;
+    snprintf(c->device_name, sizeof c->device_name, "%s", c->ops->name);
+  } else if (c->plan.lattice) {
     if (choose_backend(&c->scene, &c->ops, c->device_name, err)) return -1;
   } else {
     snprintf(c->device_name, sizeof c->device_name, "cpu");

@@ -83,6 +83,9 @@ typedef struct msc_run_ctx {
 
   msc_cursor cur;
   msc_obs obs;
+  /* added (io_stab, issue 6): the last observation's clusters, kept for the record's /clusters rows */
+  msc_clusters liquid_clusters, gas_clusters;
+  bool have_clusters;
   int dem_substeps; /* DEM steps per lattice step */
   double dt_si;     /* seconds per step of the main loop */
   long window;      /* steps between observations */

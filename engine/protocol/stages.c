@@ -12,6 +12,11 @@
 #define MSC_MAX_SPEED_LAT 0.35 /* cells/step: Mach ~0.6 on D3Q19 */
 #define MSC_PHI_LOW (-0.1)
 #define MSC_PHI_HIGH 1.1
+/* Equilibrium (docs/protocol.md): the residual is a relative change per MSC_RESIDUAL_REF_STEPS steps (the
+ * default record window), whatever record.every_steps is, so how often one records does not decide whether a
+ * stage reaches equilibrium (docs/stability.md, Owed 13); it must stay below the tolerance MSC_CALM_WINDOWS
+ * windows in a row. */
+#define MSC_RESIDUAL_REF_STEPS 200.0
 #define MSC_CALM_WINDOWS 2 /* consecutive windows below tolerance that count as equilibrium */
 
 static int n_segments(const msc_stage *st) {
@@ -77,8 +82,10 @@ static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
   return 0;
 }
 
-/* Relative change of the observables since the last window (docs/protocol.md, "Equilibrium"). */
-static double window_residual(msc_run_ctx *c) {
+/* Relative change of the observables since the last window, per MSC_RESIDUAL_REF_STEPS steps
+ * (docs/protocol.md, "Equilibrium"); steps: the length of the window just run. */
+static double window_residual(msc_run_ctx *c, long steps) {
+  const double per_ref = steps > 0 ? MSC_RESIDUAL_REF_STEPS / (double)steps : 1.0;
   const msc_scene *s = &c->scene;
   double r = 0.0;
   const double r_min = isnan(msc_scene_min_radius(s)) ? c->lat.dx_si * 8.0 : msc_scene_min_radius(s);
@@ -96,10 +103,11 @@ static double window_residual(msc_run_ctx *c) {
     }
     if (isfinite(c->obs.suction) && isfinite(c->cur.prev_suction))
       r = fmax(r, fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor));
+    r *= per_ref;
   } else {
-    /* one fluid or dry: displacement per window relative to the smallest radius, or the flow's change */
-    const double window_time = (double)c->window * c->dt_si;
-    r = c->obs.max_velocity * window_time / r_min;
+    /* one fluid or dry: displacement in MSC_RESIDUAL_REF_STEPS steps relative to the smallest radius */
+    const double ref_time = MSC_RESIDUAL_REF_STEPS * c->dt_si;
+    r = c->obs.max_velocity * ref_time / r_min;
   }
   if (c->n_grains > 0) memcpy(c->prev_force_si, c->force_si, sizeof(double) * 3 * (size_t)c->n_grains);
   c->cur.prev_suction = c->obs.suction;
@@ -220,7 +228,7 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
     if (dt_wall > 0) c->mlups = (double)c->cells * (double)(c->cur.step - step0) / dt_wall * 1e-6;
   }
   if (msc_run_observe(c, err)) return -1;
-  c->cur.residual = window_residual(c);
+  c->cur.residual = window_residual(c, c->cur.step - step0);
   if (check_divergence(c, status, err)) {
     msc_error keep = *err;
     if (msc_run_emit_record(c, err)) return -1; /* the diverged state is recorded too, flagged */

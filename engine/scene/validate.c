@@ -244,7 +244,7 @@ static int validate_walls(const msc_scene *s, msc_error *err) {
 static int validate_packing(const msc_scene *s, msc_error *err) {
   const msc_packing *pk = &s->packing;
   if (!pk->enabled) return 0;
-  if (s->n_grains > 0)
+  if (s->n_grains > 0 && !pk->generated) /* (dem) generated: the grains are the packing's output */
     return msc_error_set(err, "/scene/packing",
                          "a generated packing and an explicit grain list are exclusive (got %d grains)",
                          s->n_grains);
@@ -277,6 +277,36 @@ static int validate_packing(const msc_scene *s, msc_error *err) {
                          "%d grains of mean diameter %g m fill %.0f %% of the domain; random close packing "
                          "allows at most 64 %%",
                          pk->count, d_mean, 100.0 * v_solid / v_box);
+  return 0;
+}
+
+/* The DEM's cell list (engine/dem/dem.c) needs every periodic axis to hold two cells of 2 R_max + skin (skin
+ * = 0.1 R_min): a shorter axis fails when the run starts, so it is refused here (docs/stability.md, Owed 11).
+ * Only with free grains (explicit or a generated packing): fixed grains never enter the DEM. */
+#define DEM_SKIN_FRACTION 0.1 /* of the smallest radius, as engine/dem/dem.c */
+static int validate_dem_box(const msc_scene *s, msc_error *err) {
+  bool free_grains = s->packing.enabled && s->packing.count > 0;
+  double r_max = 0.0, r_min = INFINITY;
+  for (int i = 0; i < s->n_grains; i++) {
+    free_grains |= !s->grains[i].fixed;
+    r_max = fmax(r_max, s->grains[i].radius);
+    r_min = fmin(r_min, s->grains[i].radius);
+  }
+  if (s->packing.enabled && s->packing.count > 0) {
+    r_max = fmax(r_max, 0.5 * s->packing.diameter_max);
+    r_min = fmin(r_min, 0.5 * s->packing.diameter_min);
+  }
+  if (!free_grains || !isfinite(r_min)) return 0;
+  const double need = 2.0 * (2.0 * r_max + DEM_SKIN_FRACTION * r_min);
+  char p[64];
+  for (int a = 0; a < 3; a++) {
+    if (s->boundary[a] != MSC_BOUNDARY_PERIODIC || s->size[a] >= need) continue;
+    pathf(p, sizeof p, "/scene/domain/size/%d", a);
+    return msc_error_set(err, p,
+                         "periodic axis %s is %g m long: with free grains the DEM cell list needs at least "
+                         "2 (2 R_max + skin) = %g m (R_max %g m, skin %g m)",
+                         axis_name(a), s->size[a], need, r_max, DEM_SKIN_FRACTION * r_min);
+  }
   return 0;
 }
 
@@ -511,7 +541,9 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
     }
     case MSC_STAGE_REMOVE_WALLS:
       pathf(p, sizeof p, "/protocol/%d/walls", k);
-      if (s->n_walls == 0) return msc_error_set(err, p, "the scene has no walls to remove");
+      /* (dem) a packing brings six container walls (appended when it is generated) */
+      if (s->n_walls == 0 && s->packing.count <= 0)
+        return msc_error_set(err, p, "the scene has no walls to remove");
       if (st->n_walls == -1) break;
       if (st->n_walls <= 0 || !st->walls)
         return msc_error_set(err, p, "must list at least one wall or be \"all\"");
@@ -586,6 +618,7 @@ int msc_scene_validate(const msc_scene *scene, msc_error *err) {
   if (validate_grains(scene, err)) return -1;
   if (validate_walls(scene, err)) return -1;
   if (validate_packing(scene, err)) return -1;
+  if (validate_dem_box(scene, err)) return -1;
   if (scene->n_fluids == 0 && scene->n_grains == 0 && !scene->packing.enabled)
     return msc_error_set(err, "/scene",
                          "a dry scene (no fluids) needs grains or a packing: there is nothing to simulate");

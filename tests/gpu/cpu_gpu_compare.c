@@ -72,7 +72,7 @@ static void report(const char *scene, const char *what, const double *gpu, const
 typedef struct run_out {
   double *phi, *p, *u, *solid;
   double red[6];
-  double *force; /* 12 per sphere: force, pressure part, viscous part, torque */
+  double *force; /* 18 per sphere: force, pressure part, viscous part, torque, coupling force and torque */
   double applied[2];
   double seconds;
 } run_out;
@@ -89,7 +89,7 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   o->p = malloc(n * sizeof(double));
   o->u = malloc(3 * n * sizeof(double));
   o->solid = malloc(n * sizeof(double));
-  o->force = calloc((size_t)(ns ? ns : 1) * 12, sizeof(double));
+  o->force = calloc((size_t)(ns ? ns : 1) * 18, sizeof(double));
   if (!o->p || !o->u || !o->solid || !o->force) return -1;
   if (s->plan.phase_field) {
     o->phi = malloc(n * sizeof(double));
@@ -99,11 +99,14 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   TRY(ops->fetch_field(b, MSC_FIELD_PRESSURE, o->p, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_VELOCITY, o->u, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_SOLID, o->solid, &err));
-  double *f = calloc((size_t)(ns ? ns : 1) * 12, sizeof(double));
+  double *f = calloc((size_t)(ns ? ns : 1) * 18, sizeof(double));
   if (!f) return -1;
   msc_reduction r;
   memset(&r, 0, sizeof r);
-  if (ns) r.force = f, r.force_pressure = f + 3 * ns, r.force_viscous = f + 6 * ns, r.torque = f + 9 * ns;
+  if (ns) {
+    r.force = f, r.force_pressure = f + 3 * ns, r.force_viscous = f + 6 * ns, r.torque = f + 9 * ns;
+    r.force_coupling = f + 12 * ns, r.torque_coupling = f + 15 * ns;
+  }
   if (ops->reduce(b, &r, &err)) {
     fprintf(stderr, "reduce failed: %s\n", err.message);
     free(f);
@@ -112,7 +115,7 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   o->red[0] = r.volume_liquid, o->red[1] = r.volume_fluid, o->red[2] = r.kinetic_energy;
   o->red[3] = r.max_speed, o->red[4] = r.phi_min, o->red[5] = r.phi_max;
   if (!r.finite) fprintf(stderr, "%s: %s reports non-finite values\n", s->name, ops->name);
-  memcpy(o->force, f, (size_t)ns * 12 * sizeof(double));
+  memcpy(o->force, f, (size_t)ns * 18 * sizeof(double));
   free(f);
   return 0;
 }
@@ -203,6 +206,9 @@ static void compare(const gpu_scene *s, const char *tag, const run_out *g, const
     for (int i = 0; i < 3 * ns; i++) fmax_ = fmax(fmax_, fabs(c->force[i]));
     for (int i = 0; i < ns; i++) rmax = fmax(rmax, s->spheres[i].radius + 1.0);
     report_scaled(name, "torque", g->force + 9 * ns, c->force + 9 * ns, 3 * (size_t)ns, tol, fmax_ * rmax);
+    report(name, "force coupling", g->force + 12 * ns, c->force + 12 * ns, 3 * (size_t)ns, tol);
+    report_scaled(name, "torque coupling", g->force + 15 * ns, c->force + 15 * ns, 3 * (size_t)ns, tol,
+                  fmax_ * rmax);
     printf("%-24s F_x on sphere 0: cpu %.15e gpu %.15e\n", name, c->force[0], g->force[0]);
   }
   if (s->volume_change) report(name, "volume applied", g->applied, c->applied, 2, tol);

@@ -20,6 +20,39 @@ int main(void) {
     return 77;
   }
   int failures = 0;
+  /* device discovery (what meniscusd --gpus auto places workers on, server/worker.c): every listed device has
+   * a name, free <= total memory, and a backend can be created on it; an index past the list is refused */
+  msc_device_info all[16];
+  const int nd = msc_cuda_devices(all, 16);
+  for (int i = 0; i < nd; i++) {
+    gpu_scene t;
+    memset(&t, 0, sizeof t);
+    scene_lat(&t.lat, 8, 8, 8, 1, 1, 0.1, 0.1);
+    scene_plan(&t);
+    msc_error err;
+    msc_backend *b = NULL;
+    const int made = gpu->create(&t.lat, &t.plan, all[i].index, &b, &err) == 0;
+    const int ok =
+        made && all[i].name[0] && all[i].memory_free <= all[i].memory_total && all[i].memory_total > 0;
+    printf("device %d: %s, %.1f of %.1f GiB free, backend %s %s\n", all[i].index, all[i].name,
+           all[i].memory_free / 1073741824.0, all[i].memory_total / 1073741824.0,
+           made ? "created" : err.message, ok ? "ok" : "FAIL");
+    failures += !ok;
+    if (made) gpu->destroy(b);
+  }
+  {
+    gpu_scene t;
+    memset(&t, 0, sizeof t);
+    scene_lat(&t.lat, 8, 8, 8, 1, 1, 0.1, 0.1);
+    scene_plan(&t);
+    msc_error err;
+    msc_backend *b = NULL;
+    const int refused = gpu->create(&t.lat, &t.plan, nd, &b, &err) != 0;
+    printf("device %d (past the list): %s %s\n", nd, refused ? err.message : "created",
+           refused ? "ok" : "FAIL");
+    failures += !refused;
+    if (!refused) gpu->destroy(b);
+  }
   const double radii[3] = {8, 12, 16};
   const int L = 64;
   printf("%-10s %6s %12s %12s %9s %12s %10s\n", "R", "steps", "dp", "2 sigma/R", "rel.err", "vol drift",

@@ -125,7 +125,14 @@ static double sdf_bridge(const gpu_scene *s, double x, double y, double z) {
   return 6.0 - fmax(r, 6.0 + ax);
 }
 
-enum { SCENE_COUNT = 9 };
+enum { SCENE_COUNT = 11 };
+
+/* the interface width W (the engine's default is 5 since 2026-12-12) with the free-energy coefficients */
+static inline void scene_width(msc_lattice_params *l, double w) {
+  l->width_lat = w;
+  l->beta_lat = 12 * l->sigma_lat / w;
+  l->kappa_lat = 1.5 * l->sigma_lat * w;
+}
 
 /* Builds scene k (0 .. SCENE_COUNT-1); returns 0 on success. Sizes are small: both backends run them in
  * seconds. */
@@ -223,6 +230,22 @@ static inline int scene_make(int k, gpu_scene *s) {
     s->resolid = 10;
     s->phi = scene_fill_phi(s, sdf_layer);
     s->steps = 300;
+    break;
+  case 9: /* the layered Poiseuille with the density-weighting link force (walls: the wrap pull), W = 5 */
+    if (scene_make(4, s)) return -1;
+    free(s->phi);
+    s->name = "poiseuille-link-w5";
+    s->lat.density_link_force = 1;
+    scene_width(&s->lat, 5);
+    s->phi = scene_fill_phi(s, sdf_layer);
+    break;
+  case 10: /* the doublet with the link force (solid links: the masked pull), W = 5 */
+    if (scene_make(5, s)) return -1;
+    free(s->phi);
+    s->name = "doublet-link-w5";
+    s->lat.density_link_force = 1;
+    scene_width(&s->lat, 5);
+    s->phi = scene_fill_phi(s, sdf_bridge);
     break;
   default:
     return -1;

@@ -36,4 +36,37 @@ if(TARGET meniscus_mpi)
   msc_mpi_test(NAME mpi_halo SOURCES ${CMAKE_CURRENT_LIST_DIR}/halo_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_stream SOURCES ${CMAKE_CURRENT_LIST_DIR}/stream_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_collect SOURCES ${CMAKE_CURRENT_LIST_DIR}/collect_test.c RANKS 1 2 4 TIMEOUT 120)
+
+  # One job over 1, 2 and 4 ranks against `meniscus run` (tests/mpi/ranks_identical.sh). Fields, cell sums
+  # (added in a chain over the ranks in z order) and everything derived from them must be identical. Force and
+  # torque sums over boundary links are added per rank, then in rank order: recursive summation of n terms
+  # changes by at most (n - 1) eps sum|terms|; with ~2000 links per grain and sum|terms| <~ 10 |F| (pressure
+  # on both sides cancels) that is ~4e-12 of the largest value, so they must agree within 1e-11 of it.
+  string(REPLACE ";" " " msc_mpiexec_extra "${MSC_MPIEXEC_EXTRA}")
+  set(msc_ranks_env "MSC_SOURCE_DIR=${CMAKE_SOURCE_DIR};MSC_BUILD_DIR=${CMAKE_BINARY_DIR};MSC_PYTHON=${MSC_PYTHON}"
+      "MSC_MPIEXEC=${MPIEXEC_EXECUTABLE};MSC_MPIEXEC_EXTRA=${msc_mpiexec_extra}")
+  add_test(NAME mpi_ranks_laplace_drop
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/laplace-drop.json)
+  add_test(NAME mpi_ranks_doublet
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/doublet.json
+                   --rel 1e-11 --sums grains/force grains/torque stages/force)
+  # A small wet assembly: 4 fixed grains cut by the slab boundaries, 3 bridges, a condensation increment (the
+  # volume operator's sums are chained over the ranks too, so it adds exactly the single-rank volume).
+  add_test(NAME mpi_ranks_wet_assembly
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/wet-assembly.json
+                   --rel 1e-11 --sums grains/force grains/torque stages/force)
+  # A free grain whose centre crosses the slab boundary at z = 12 (200 steps take it from z = 11 to 13.8 cells)
+  # while it drives the fluid: the DEM runs on every rank from the summed forces, so the grain's trajectory
+  # carries the force sums' rounding (<= 1e-11 of the largest force, above) into the bounce-back wall velocity,
+  # and every field and series value follows it linearly: all values must agree within 1e-10 of the largest of
+  # their column (measured: 1e-13; a wrong halo or a link counted twice gives >= 1e-4).
+  add_test(NAME mpi_ranks_moving_grain
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/moving-grain.json
+                   --rel 1e-10 --sums fields grains series stages clusters stress)
+  # meniscusd runs a "ranks": 2 job through mpirun end to end, and cancels one (server/mpi_job.c)
+  add_test(NAME mpi_daemon_ranks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_ranks.sh)
+  set_tests_properties(mpi_ranks_laplace_drop mpi_ranks_doublet mpi_ranks_wet_assembly mpi_ranks_moving_grain
+                       mpi_daemon_ranks
+                       PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
+                       SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
 endif()

@@ -35,6 +35,8 @@ void bridge_numerics_default(bridge_numerics *n) {
   n->max_steps = 40000;
   n->window = 250;
   n->force_tol = 2e-4;
+  const char *wd = getenv("BRIDGE_WIDTH"); /* interface width override (sweeps) */
+  if (wd && atof(wd) > 0.0) n->width = atof(wd);
   const char *w = getenv("BRIDGE_MAX_WALL_S");
   n->max_wall_s = w ? atof(w) : 0.0;
   n->speed_tol =
@@ -295,6 +297,7 @@ static int sim_observe(sim *s, bridge_state *st, char *msg, int msg_n) {
     }
   }
   int rc = msc_fluid_suction(&g, s->phi, s->p, &liq, &gas, &st->suction, &err);
+  if (!rc) rc = msc_fluid_sharp_volume(&g, s->phi, s->lat.width_lat, &st->volume_sharp, &err);
   msc_clusters_free(&liq);
   msc_clusters_free(&gas);
   if (rc) goto fail;
@@ -425,7 +428,8 @@ int doublet_run(const doublet_case *dc, const bridge_numerics *num, doublet_resu
   }
   out->force_tension = out->force - out->force_pressure - fvis;
   out->suction = e->suction;
-  out->volume = e->volume * scale;
+  out->volume = e->volume_sharp * scale;
+  out->volume_phi_sum = e->volume * scale;
   /* gorge evaluation with the LBM's own neck and suction: checks force reduction and suction against each
    * other, independently of the oracle */
   out->force_gorge = dc->octant ? 2.0 * M_PI * num->sigma * out->neck_radius +
@@ -444,6 +448,14 @@ int doublet_run(const doublet_case *dc, const bridge_numerics *num, doublet_resu
   out->yl_suction = yl.suction;
   out->yl_delta_deg = yl.half_filling_angle_rad * 180.0 / M_PI;
   out->yl_neck_radius = yl.neck_radius;
+  msc_yl_input in_sum = {R, h, dc->theta_deg, out->volume_phi_sum, num->sigma};
+  msc_yl_solution yl_sum;
+  if (msc_yl_bridge_solve(&in_sum, &yl_sum, &err) == 0) {
+    out->yl_force_at_phi_sum = yl_sum.force_total;
+    out->yl_suction_at_phi_sum = yl_sum.suction;
+  } else {
+    out->yl_force_at_phi_sum = out->yl_suction_at_phi_sum = NAN;
+  }
   out->wall_s = now_s() - t0;
   return 0;
 }
@@ -543,6 +555,7 @@ int triplet_run(const triplet_case *tc, const bridge_numerics *num, triplet_resu
     rc = sim_equilibrate(&s, num, &tp->eq, msg, msg_n);
     if (rc) break;
     tp->eq.volume *= scale;
+    tp->eq.volume_sharp *= scale;
     double f[3][3];
     if (tc->quarter) {
       /* bottom right: half of it in the box (z >= 0): x, y forces x2; top: a quarter: y force x4, x = 0 */

@@ -31,8 +31,9 @@ void bridge_numerics_default(bridge_numerics *n);
 typedef struct bridge_state {
   long steps; /* steps of this equilibration */
   bool converged;
-  double volume;  /* liquid volume (cells) = sum of phi over fluid cells */
-  double suction; /* p_gas - p_liquid (lattice), volume-weighted over liquid clusters */
+  double volume;       /* liquid volume (cells) = sum of phi over fluid cells */
+  double volume_sharp; /* volume inside phi = 1/2 (cells), msc_fluid_sharp_volume */
+  double suction;      /* p_gas - p_liquid (lattice), volume-weighted over liquid clusters */
   double max_speed;
   int n_liquid, n_gas; /* liquid: clusters holding >= 5 % of the liquid (quarter runs: with mirror images) */
   msc_regime regime;
@@ -55,8 +56,11 @@ typedef struct doublet_result {
   double force, force_pressure, force_tension, suction, volume;
   double neck_radius; /* octant runs: from the area of phi in the mid-plane layer (NAN otherwise) */
   double force_gorge; /* 2 pi sigma r_neck + pi r_neck^2 s with the LBM's own neck and suction */
-  /* oracle at the LBM's final volume */
+  /* oracle at the LBM's final sharp volume (inside phi = 1/2; `volume` above) */
   double yl_force, yl_force_pressure, yl_force_tension, yl_suction, yl_delta_deg, yl_neck_radius;
+  /* the same oracle at the LBM's sum of phi (the engine's V_w), for comparison: sum(phi) also counts the
+   * diffuse interface's excess along the contact lines */
+  double volume_phi_sum, yl_force_at_phi_sum, yl_suction_at_phi_sum;
   int n[3];
   double wall_s;
 } doublet_result;

@@ -1,12 +1,21 @@
 /* Verification 5 (DESIGN 7): the doublet bridge against the exact Young-Laplace solution, through the cpu
- * backend. CI case: R = 16 cells, gap 0.1 R, theta = 40 deg, V = 0.2 R^3 (the DESIGN 5a doublet after its
- * condensation stage), one eighth of the doublet simulated (mirror walls, ~40 s on 2 shared cores).
- * Why 16 cells per radius: the sweep (bench/RESULTS.md) gives force errors of -37 % at 8, -7 % at 12 and -4 %
- * at 16 cells per radius for this case: 8 is too coarse to test anything, 16 meets the 5 % aim and still fits
- * the CI time budget thanks to the octant. Tolerances: total force 5 % (the aim; measured 4.1 %); the
- * suction/tension split, each part's error relative to |F|: 15 % (measured +8.0 % and -12.1 %). The suction
- * from bulk pressures is checked by its own test (physics_bridge_doublet_suction): it does not converge yet.
- * Arguments (optional): R GAP THETA VSTAR MAX_STEPS TOL_F TOL_S TOL_SPLIT (TOL_S < 0: suction not checked).
+ * backend. CI cases: R = 16 cells, gap 0.1 R, V = 0.2 R^3 (the DESIGN 5a doublet after its condensation
+ * stage), W = 5 (the product's default), one eighth of the doublet simulated (mirror walls).
+ * The oracle is evaluated at the LBM's sharp volume, inside phi = 1/2 (msc_fluid_sharp_volume): sum(phi) also
+ * counts the diffuse interface's excess along the contact lines, pi^2 W^2 cot(theta) / 96 per unit length,
+ * which at 16 cells per radius is 27-72 % of the sharp volume (docs/observables.md, "Sharp volume").
+ * Why 16 cells per radius: the sweep (bench/RESULTS.md, W = 5) gives force errors of -40 ... -44 % at 8,
+ * -8.3 ... -8.8 % at 12, -3.4 ... -4.4 % at 16 and -3.6 % at 24 cells per radius (theta 20) for V = 0.2 R^3:
+ * 8 is too coarse to test anything, 12 has a neck about W wide, 16 meets the 5 % aim and fits the CI time
+ * budget thanks to the octant. Tolerances: total force 5 % (the aim); the suction/tension split, each part's
+ * error relative to |F|: 15 % (measured -12.8 % / +8.5 % at theta 20); suction 15 % (measured -9.0 % at theta
+ * 20, -14.9 % at theta 0): the suction of this bridge moves about 5 % per degree of contact angle, so 15 % is
+ * the DESIGN wetting accuracy of +-3 deg (at 24 cells per radius it is -26 %: an effective angle 4-6 deg too
+ * large, owed to the wetting, docs/observables.md). At theta = 40 the suction of this bridge is nearly zero
+ * (s R / sigma = -0.016: a small difference of two curvatures), so there it is printed with its error in
+ * units of sigma / R, not checked relative to itself (physics_bridge_doublet, TOL_S < 0). Arguments
+ * (optional): R GAP THETA VSTAR MAX_STEPS TOL_F TOL_S TOL_SPLIT (TOL_S < 0: suction not checked).
+ * BRIDGE_WIDTH in the environment overrides W.
  */
 #include <math.h>
 #include <stdio.h>
@@ -20,7 +29,8 @@ int main(int argc, char **argv) {
   double vstar = 0.2;
   bridge_numerics num;
   bridge_numerics_default(&num);
-  num.max_steps = 8000;
+  if (!getenv("BRIDGE_WIDTH")) num.width = 5.0;
+  num.max_steps = 12000;
   double tol_f = BRIDGE_TOL_F, tol_s = BRIDGE_TOL_S, tol_split = BRIDGE_TOL_SPLIT;
   if (argc > 4) {
     dc.radius = atof(argv[1]);
@@ -43,8 +53,13 @@ int main(int argc, char **argv) {
          "(converged %d), %.1f s\n",
          dc.radius, dc.gap, dc.theta_deg, r.volume, r.volume / (dc.radius * dc.radius * dc.radius), r.n[0],
          r.n[1], r.n[2], r.eq.steps, r.eq.converged, r.wall_s);
-  printf("oracle: delta %.2f deg, F %.5g (F_p %.5g, F_st %.5g), s %.5g (lattice units)\n", r.yl_delta_deg,
-         r.yl_force, r.yl_force_pressure, r.yl_force_tension, r.yl_suction);
+  printf("W = %g cells; volume inside phi = 1/2: %.1f cells (V/R^3 %.4f); sum(phi) %.1f cells\n", num.width,
+         r.volume, r.volume / (dc.radius * dc.radius * dc.radius), r.volume_phi_sum);
+  printf("oracle at the sharp volume: delta %.2f deg, F %.5g (F_p %.5g, F_st %.5g), s %.5g (lattice units)\n",
+         r.yl_delta_deg, r.yl_force, r.yl_force_pressure, r.yl_force_tension, r.yl_suction);
+  printf("(oracle at sum(phi): F %.5g, s %.5g; LBM errors %+.1f %% / %+.1f %%, for comparison)\n",
+         r.yl_force_at_phi_sum, r.yl_suction_at_phi_sum, 100.0 * (r.force / r.yl_force_at_phi_sum - 1.0),
+         100.0 * (r.suction / r.yl_suction_at_phi_sum - 1.0));
   /* diagnostic, independent of the oracle (printed, not checked: no sweep data yet): the gorge evaluation
    * 2 pi sigma r_neck + pi r_neck^2 s with the LBM's own neck radius (phi area in the mid-plane layer, less
    * the tanh profile's excess) and its own suction, next to the force the backend reduces on the grain */
@@ -58,8 +73,9 @@ int main(int argc, char **argv) {
   if (tol_s >= 0.0) {
     CHECK_REL(r.suction, r.yl_suction, tol_s, "suction (volume-weighted)");
   } else {
-    printf("%-40s measured %.6g expected %.6g rel.err %.3g (not checked here)\n", "suction (volume-weighted)",
-           r.suction, r.yl_suction, fabs(r.suction / r.yl_suction - 1.0));
+    printf("%-40s measured %.6g expected %.6g error %.3g sigma/R (not checked here)\n",
+           "suction (volume-weighted)", r.suction, r.yl_suction,
+           (r.suction - r.yl_suction) * dc.radius / num.sigma);
   }
   /* the split: each part relative to the total force (F_p can be small or change sign) */
   double ep = fabs(r.force_pressure - r.yl_force_pressure) / fabs(r.yl_force);

@@ -71,6 +71,23 @@ int main(int argc, char **argv) {
       "coalescence between V/R^3 = %.4f and %.4f: %s -> %s, force jump %+.1f %% (reference study +30 %%)\n",
       a->eq.volume / R3, b->eq.volume / R3, msc_regime_name(a->eq.regime), msc_regime_name(b->eq.regime),
       100 * jump);
+  printf("  upper grain, vertical force: %.5g -> %.5g (%+.1f %%)\n", a->force_top_vertical,
+         b->force_top_vertical, 100 * (b->force_top_vertical / a->force_top_vertical - 1.0));
+  /* the step between the two states also adds liquid: the jump at fixed volume is estimated by extending the
+   * pendular branch (its last two states) linearly to the merged state's volume (printed, not checked) */
+  if (merge >= 2) {
+    const triplet_point *a0 = &r.pts[merge - 2];
+    const double dv = a->eq.volume - a0->eq.volume;
+    if (fabs(dv) > 0.0) {
+      const double fr =
+          a->force_radial + (b->eq.volume - a->eq.volume) * (a->force_radial - a0->force_radial) / dv;
+      const double fv = a->force_top_vertical +
+                        (b->eq.volume - a->eq.volume) * (a->force_top_vertical - a0->force_top_vertical) / dv;
+      printf("  at the merged volume (pendular branch extended): radial %+.1f %%, upper grain vertical %+.1f "
+             "%%\n",
+             100 * (b->force_radial / fr - 1.0), 100 * (b->force_top_vertical / fv - 1.0));
+    }
+  }
   CHECK(a->eq.regime == MSC_REGIME_PENDULAR && b->eq.regime == MSC_REGIME_FUNICULAR, "pendular -> funicular");
   CHECK(jump > 0.0, "force must jump up at coalescence (%+.1f %%)", 100 * jump);
   REQUIRE(split > 0, "the merged bridge never split on evaporation");
@@ -79,6 +96,25 @@ int main(int argc, char **argv) {
   printf("rupture between V/R^3 = %.4f and %.4f: %s -> %s, force drop %+.1f %% (reference study -31 %%)\n",
          c->eq.volume / R3, d->eq.volume / R3, msc_regime_name(c->eq.regime), msc_regime_name(d->eq.regime),
          100 * drop);
+  printf("  upper grain, vertical force: %.5g -> %.5g (%+.1f %%); the step removed %.0f %% of the liquid\n",
+         c->force_top_vertical, d->force_top_vertical,
+         100 * (d->force_top_vertical / c->force_top_vertical - 1.0),
+         100 * (1.0 - d->eq.volume / c->eq.volume));
+  /* at fixed volume: the funicular branch (its last two drying states) extended to the split state's volume
+   */
+  if (split >= 2 && r.pts[split - 2].drying) {
+    const triplet_point *c0 = &r.pts[split - 2];
+    const double dv = c->eq.volume - c0->eq.volume;
+    if (fabs(dv) > 0.0) {
+      const double fr =
+          c->force_radial + (d->eq.volume - c->eq.volume) * (c->force_radial - c0->force_radial) / dv;
+      const double fv = c->force_top_vertical +
+                        (d->eq.volume - c->eq.volume) * (c->force_top_vertical - c0->force_top_vertical) / dv;
+      printf("  at the split volume (funicular branch extended): radial %+.1f %%, upper grain vertical %+.1f "
+             "%%\n",
+             100 * (d->force_radial / fr - 1.0), 100 * (d->force_top_vertical / fv - 1.0));
+    }
+  }
   CHECK(d->eq.regime == MSC_REGIME_PENDULAR && d->eq.max_grains_touched == 2 && d->eq.n_liquid >= 3,
         "split back into pendular bridges (%s, max grains %d, %d clusters)", msc_regime_name(d->eq.regime),
         d->eq.max_grains_touched, d->eq.n_liquid);

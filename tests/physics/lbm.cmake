@@ -3,12 +3,19 @@
 # at load average 15). Larger sweeps are in bench/lbm_sweep.c.
 msc_test(NAME lbm_units_plan LABELS unit SOURCES ${CMAKE_CURRENT_LIST_DIR}/lbm_units_plan.c TIMEOUT 60)
 msc_test(NAME lbm_laplace LABELS physics SOURCES ${CMAKE_CURRENT_LIST_DIR}/lbm_laplace.c TIMEOUT 1200)
+# issue 3: every selectable velocity set and collision runs the Laplace case (ratio 1000, R = 12, W = 5, 1000
+# steps, 3 %), besides the default D3Q19 + D3Q7 regularised of lbm_laplace
+foreach(kind "27;7;mrt" "19;15;mrt" "27;15;mrt" "19;7;bgk")
+  string(REPLACE ";" "_" kname "${kind}")
+  add_test(NAME lbm_laplace_d3q${kname} COMMAND lbm_laplace 1000 ${kind} 1000 12)
+  set_tests_properties(lbm_laplace_d3q${kname} PROPERTIES LABELS "physics" TIMEOUT 600)
+endforeach()
 msc_test(NAME lbm_sessile LABELS physics SOURCES ${CMAKE_CURRENT_LIST_DIR}/lbm_sessile.c TIMEOUT 1200)
 msc_test(NAME lbm_poiseuille LABELS physics ARGS 0 0 1 1 0 1 1 SOURCES ${CMAKE_CURRENT_LIST_DIR}/lbm_poiseuille.c TIMEOUT 1200)
-# mu ratio 10 misses the 2 % (3.6 % at 64 cells with the link force): an open defect (docs/stability.md), kept
-# visible as known_defect (deploy/test.sh runs and reports it without gating CI)
+# mu ratio 10 as a separate test (runs in parallel with mu ratio 100): 1.48 % at 64 cells since the link-force
+# solve includes the O(u F) terms (docs/model.md 3.1; it was 3.6 % and known_defect before)
 add_test(NAME lbm_poiseuille_mu10 COMMAND lbm_poiseuille 0 0 1 0 0 1 0)
-set_tests_properties(lbm_poiseuille_mu10 PROPERTIES LABELS "physics;known_defect" TIMEOUT 1200)
+set_tests_properties(lbm_poiseuille_mu10 PROPERTIES LABELS "physics" TIMEOUT 1200)
 msc_test(NAME lbm_sphere_drop LABELS physics ARGS 6000 1000 0 1 SOURCES ${CMAKE_CURRENT_LIST_DIR}/lbm_sphere_drop.c TIMEOUT 1200)
 # 150 deg: the contact circle (2.1 cells at R = 8) is below the interface width and the drop lifts off: an open
 # defect (docs/stability.md), kept visible as known_defect

@@ -14,13 +14,24 @@
 #include "check.h"
 #include "lbm_setup.h"
 
-static double run_case(double R0, double ratio, long steps, double *umax, int *finite, double *q_bulk) {
+/* velocity sets and collision of a case (argv 2..4 of main; default D3Q19 + D3Q7, regularised) */
+typedef struct lap_kind {
+  msc_lattice_kind hydro, phase;
+  msc_collision_kind collision;
+} lap_kind;
+
+static double run_case(double R0, double ratio, long steps, const lap_kind *kind, double *umax, int *finite,
+                       double *q_bulk) {
   /* LAP_W: the width for measurements at other W (the CI case is W = 5) */
   const double W = getenv("LAP_W") ? atof(getenv("LAP_W")) : 5, sigma = 0.01;
   const int L = (int)ceil(R0) + 12 + 2 * ((int)ceil(W) - 4);
   msc_lattice_params l;
   lbm_test_lat(&l, L, L, L, ratio, 0.1, 0.1, sigma, W, 0.05);
   l.boundary[0] = l.boundary[1] = l.boundary[2] = MSC_BOUNDARY_WALL;
+  l.lattice = kind->hydro;
+  l.phase_lattice = kind->phase;
+  l.collision = kind->collision;
+  l.tau_phase = 0.05 / (kind->phase == MSC_LATTICE_D3Q15 ? 1.0 / 3.0 : 0.25) + 0.5; /* same mobility */
   msc_plan p;
   lbm_test_plan(&p, &l, 1, 0);
   msc_error err;
@@ -69,16 +80,28 @@ static double run_case(double R0, double ratio, long steps, double *umax, int *f
 
 int main(int argc, char **argv) {
   setvbuf(stdout, NULL, _IOLBF, 0); /* progress lines reach the CTest log as they come */
+  /* arguments: steps; then optionally hydro lattice (19/27), phase lattice (7/15), collision (mrt/bgk), one
+   * density ratio and one radius (issue 3: every selectable set and collision runs a Laplace case) */
   const long steps = argc > 1 ? atol(argv[1]) : 1000;
-  const double radii[] = {8, 12, 16, 24}; /* R = 24 (47k cells) only with LAP_R24 set (bench/lbm_sweep.c) */
-  const int nr = getenv("LAP_R24") ? 4 : 3;
-  const double ratios[] = {1, 1000};
-  for (int j = 0; j < 2; j++)
-    for (int i = 0; i < nr; i++) {
+  lap_kind kind = {MSC_LATTICE_D3Q19, MSC_LATTICE_D3Q7, MSC_COLLISION_MRT};
+  if (argc > 2) kind.hydro = atoi(argv[2]) == 27 ? MSC_LATTICE_D3Q27 : MSC_LATTICE_D3Q19;
+  if (argc > 3) kind.phase = atoi(argv[3]) == 15 ? MSC_LATTICE_D3Q15 : MSC_LATTICE_D3Q7;
+  if (argc > 4) kind.collision = strcmp(argv[4], "bgk") == 0 ? MSC_COLLISION_BGK : MSC_COLLISION_MRT;
+  double radii[] = {8, 12, 16, 24}; /* R = 24 (47k cells) only with LAP_R24 set (bench/lbm_sweep.c) */
+  int nr = getenv("LAP_R24") ? 4 : 3, r0 = 0;
+  double ratios[] = {1, 1000};
+  int nq = 2;
+  if (argc > 5) ratios[0] = atof(argv[5]), nq = 1;
+  if (argc > 6) radii[0] = atof(argv[6]), nr = 1;
+  printf("D3Q%d + D3Q%d, %s collision, %ld steps\n", kind.hydro == MSC_LATTICE_D3Q27 ? 27 : 19,
+         kind.phase == MSC_LATTICE_D3Q15 ? 15 : 7, kind.collision == MSC_COLLISION_BGK ? "bgk" : "mrt",
+         steps);
+  for (int j = 0; j < nq; j++)
+    for (int i = r0; i < nr; i++) {
       double umax, qb;
       int finite;
       const double t0 = lbm_test_now();
-      const double q = run_case(radii[i], ratios[j], steps, &umax, &finite, &qb);
+      const double q = run_case(radii[i], ratios[j], steps, &kind, &umax, &finite, &qb);
       printf(
           "laplace ratio %4.0f R %4.1f: dp / (2 sigma/R) = %.4f (error %+.2f %%; strict-bulk read-out %+.2f "
           "%%), max spurious speed %.2e, %.1f s\n",

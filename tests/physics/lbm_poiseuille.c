@@ -8,9 +8,9 @@
  * mu(phi(z)) (diffuse_reference: what a perfect scheme would give at this W) and the lattice's error against
  * it (the scheme error). The check runs with the link-force option (density_link_force = 1, docs/model.md
  * 3.1; argument 6 = 0 runs the default F_p + F_mu: 17.3 % / 14.7 % at these sizes, a scheme error that does
- * not shrink with the channel). With the link force the scheme error at mu ratio 100 fell from
- * 17.4 % to 1.7 % (32 cells) and 0.36 % (128 cells); at mu ratio 10 it is still 4.3 % at 64 cells and grows
- * as tau_l approaches 1/2 (7.8 % at tau_l = 0.515): this case does NOT pass yet (docs/model.md 11). */
+ * not shrink with the channel). Measured with the linearised link-force solve (docs/model.md 3.1, 11):
+ * 1.48 % / 0.93 %, scheme error 0.44 % / 0.42 %; with the former solve, which left out the O(u F) terms,
+ * mu ratio 10 gave 3.64 % (scheme error 4.3 %, growing as tau_l approached 1/2). */
 #include "check.h"
 #include "lbm_setup.h"
 

@@ -36,6 +36,17 @@ spec = f["/spec"]
 text = spec[()] if isinstance(spec, h5py.Dataset) else spec.attrs["json"]
 json.loads(text if isinstance(text, str) else text.decode())
 assert len(f["/fields"]) == 3, list(f["/fields"])
+# io_stab: /clusters holds each record's clusters (docs/results.md): the counts match the series, every
+# record has one liquid cluster (the bridge) touching both grains
+c = f["/clusters"]
+assert np.array_equal(c["count"][:], f["/series/n_liquid_clusters"][:] + f["/series/n_gas_clusters"][:])
+assert np.array_equal(c["first"][1:], np.cumsum(c["count"][:])[:-1]) and c["first"][0] == 0
+kind, rec = c["kind"][:], c["record"][:]
+assert np.array_equal(np.bincount(rec[kind == 0], minlength=n), f["/series/n_liquid_clusters"][:])
+k = c["first"][n - 1]
+g0 = c["grains_first"][k]
+assert kind[k] == 0 and list(c["grains"][g0:g0 + c["n_grains"][k]]) == [0, 1], (kind[k], c["n_grains"][k])
+assert 0 < c["volume"][k] <= f["/series/volume_liquid"][n - 1], c["volume"][k]
 print("full run: %d records, stage forces on grain 0: %s N" % (n, fx[:, 0]))
 PY
 
@@ -62,6 +73,15 @@ for name in ["step", "volume_liquid", "suction", "residual", "saturation"]:
     assert x.shape == y.shape, (name, x.shape, y.shape)
     assert np.array_equal(x, y, equal_nan=True), (name, np.nanmax(np.abs(x - y)))
 assert np.array_equal(a["/grains/force"][:], b["/grains/force"][:])
+# io_stab: every record, stage and cluster dataset bit for bit (mlups is wall-clock throughput)
+for group in ["series", "grains", "stress", "stages", "clusters"]:
+    for name in a[group]:
+        if name == "mlups" or not isinstance(a[group][name], h5py.Dataset):
+            continue
+        x, y = a[group][name][:], b[group][name][:]
+        assert x.shape == y.shape, (group, name, x.shape, y.shape)
+        same = np.array_equal(x, y, equal_nan=True) if x.dtype.kind == "f" else np.array_equal(x, y)
+        assert same, (group, name)
 assert np.array_equal(a["/series/seq"][:], np.arange(a["/series/seq"].shape[0]))
 assert np.array_equal(b["/series/seq"][:], np.arange(b["/series/seq"].shape[0]))
 print("resumed run equals the uninterrupted one bit for bit (%d records)" % a["/series/step"].shape[0])

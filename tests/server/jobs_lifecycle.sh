@@ -6,6 +6,15 @@
 source "$(dirname "$0")/lib.sh"
 CHECK="$PY $HERE/check_stream.py"
 start_daemon d --data-dir "$WORK/data" --cpu-workers 1 --checkpoint-every 0
+# the tiny drop, run long enough (21 records over 20000 steps, seconds on an idle machine) that the streams
+# below connect while it is still running, however fast the kernels get
+"$PY" - "$HERE/tiny_drop.json" "$WORK/drop.json" <<'PYEOF'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["protocol"] = [{"stage": "run", "steps": 20000}]
+s["record"] = {"every_steps": 1000}
+json.dump(s, open(sys.argv[2], "w"), indent=1)
+PYEOF
 
 # dry run: the report of a submit, nothing stored, no job made; bad values and unstable scenes as for a submit
 req POST "/v1/jobs?dry_run=1" --data-binary "@$HERE/tiny_drop.json"
@@ -15,13 +24,13 @@ check "$(is "$(jget '"ok" if J["dry_run"] is True and J["accepted"] is True and 
 check "$([ -z "$(ls -A "$WORK/data/jobs" 2>/dev/null)" ] && echo ok)" "dry run stored nothing"
 req POST "/v1/jobs?dry_run=maybe" --data-binary "@$HERE/tiny_drop.json"
 expect_code 400 "dry_run=maybe"
-sed 's/"dx": 6.25e-5/"dx": 2.5e-4/' "$HERE/tiny_drop.json" >"$WORK/coarse.json"
+sed 's/"dx": 6.25e-05/"dx": 0.00025/' "$WORK/drop.json" >"$WORK/coarse.json"
 req POST "/v1/jobs?dry_run=true" --data-binary "@$WORK/coarse.json"
 expect_code 422 "dry run of an unstable scene"
 req GET /v1/jobs
 check "$(is "$(jget 'len(J["jobs"])')" 0)" "no job after dry runs"
 
-submit "$HERE/tiny_drop.json" -H 'Idempotency-Key: tiny-1'
+submit "$WORK/drop.json" -H 'Idempotency-Key: tiny-1'
 expect_code 201 "submit"
 loc=$(header Location)
 check "$(is "$loc" "/v1/jobs/$JOB")" "Location header ($loc)"
@@ -33,7 +42,7 @@ check "$(is "$(jget '"ok" if all(k in J for k in ["id","state","owner","created_
 check "$(is "$(jget 'J["owner"]')" local)" "owner local without tokens"
 
 # idempotent resubmit: same key + same body = same job; same key + other body = 409
-submit "$HERE/tiny_drop.json" -H 'Idempotency-Key: tiny-1'
+submit "$WORK/drop.json" -H 'Idempotency-Key: tiny-1'
 expect_code 200 "idempotent resubmit"
 check "$(is "$(jget 'J["id"]')" "$(basename "$loc")")" "same job id on resubmit"
 JOB=$(basename "$loc")

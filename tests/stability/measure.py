@@ -36,8 +36,12 @@ def _phi_last(f):
     return phi, solid
 
 
-def _width(spec):
-    return float(spec.get("numerics", {}).get("interface_width_cells", 4))
+def _width(spec, lat=None):
+    """Interface width W in cells: the run's own (the lattice parameters in /spec), else the spec's, else the
+    engine default 5."""
+    if lat and "width_lat" in lat:
+        return float(lat["width_lat"])
+    return float(spec.get("numerics", {}).get("interface_width_cells", 5))
 
 
 def _sphere_radius_from_phi(phi, w):
@@ -151,7 +155,7 @@ def measure(spec_path, h5_path):
         bnd = [bnd] * 3 if isinstance(bnd, str) else bnd
         fits = len(drops) == 1 and 2 * drops[0]["radius"] < min(scene["domain"]["size"])
         if phi is not None and fits and not scene.get("grains") and np.isfinite(phi).all():
-            w = _width(spec)
+            w = _width(spec, lat)
             sigma = scene["fluids"]["surface_tension"]
             if all(b == "periodic" for b in bnd) and not scene.get("walls"):
                 r_cells = _sphere_radius_from_phi(phi, w)

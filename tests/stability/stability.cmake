@@ -9,3 +9,7 @@ foreach(dir IN LISTS msc_stability_cases)
                     COMMAND ${MSC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/run_case.py ${dir} TIMEOUT 300)
   endif()
 endforeach()
+# Owed item 13: the equilibrium residual is normalised per 200 steps, so record.every_steps does not decide
+# when a stage ends (docs/protocol.md).
+msc_script_test(NAME stability_residual_window LABELS stability
+                COMMAND ${MSC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/residual_window.py TIMEOUT 300)

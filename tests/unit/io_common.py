@@ -89,6 +89,53 @@ def check_records(f, n, layout=False):
             continue
         if not np.allclose(d[:n], stress_block(k, rows), rtol=1e-12, atol=0):
             bad.append("stress/%s values differ" % name)
+    bad += check_clusters(f, n)
+    return bad
+
+
+CLUSTER_CELL = 1e-12  # m^3 per cell in io_writer_demo
+CLUSTER_COLS = {  # name: (units, dtype kind)
+    "record": ("1", "i"), "kind": ("1", "i"), "id": ("1", "i"), "volume": ("m^3", "f"), "n_grains": ("1", "i"),
+    "grains_first": ("1", "i"), "spans": ("1", "u"), "touches_boundary": ("1", "u"),
+}
+
+
+def cluster_rows(i):
+    """Record i's clusters as io_writer_demo writes them: (kind, id, volume m^3, grains, spans, touches)."""
+    rows = []
+    for l in range(i % 5):
+        rows.append((0, l, (10.0 * (l + 1) + i) * CLUSTER_CELL, list(range(l % 3 + 1)), l & 3, l % 2))
+    rows.append((1, 0, (1000.0 + i) * CLUSTER_CELL, [0, 1, 2], 7, 0))
+    return rows
+
+
+def check_clusters(f, n):
+    """The /clusters ragged table of the first n records equals cluster_rows, read the documented way
+    (first/count per record, grains_first/n_grains per cluster). Returns a list of problems."""
+    bad = []
+    c = f["clusters"]
+    first, count = c["first"], c["count"]
+    if first.shape[0] < n or count.shape[0] < n:
+        return ["clusters/first,count have %d,%d rows < %d" % (first.shape[0], count.shape[0], n)]
+    first, count = first[:n], count[:n]
+    cols = {k: c[k][:] for k in CLUSTER_COLS}
+    grains = c["grains"][:]
+    at = 0
+    for i in range(n):
+        want = cluster_rows(i)
+        if first[i] != at or count[i] != len(want):
+            bad.append("clusters: record %d first/count %d/%d, want %d/%d" % (i, first[i], count[i], at, len(want)))
+            return bad
+        for j, (kind, cid, vol, gr, spans, touch) in enumerate(want):
+            k = first[i] + j
+            got_gr = list(grains[cols["grains_first"][k]:cols["grains_first"][k] + cols["n_grains"][k]])
+            got = (int(cols["record"][k]), int(cols["kind"][k]), int(cols["id"][k]), got_gr,
+                   int(cols["spans"][k]), int(cols["touches_boundary"][k]))
+            if got != (i, kind, cid, gr, spans, touch) or not np.isclose(cols["volume"][k], vol, rtol=1e-12, atol=0):
+                bad.append("clusters: record %d cluster %d is %s vol %g, want %s vol %g"
+                           % (i, j, got, cols["volume"][k], (i, kind, cid, gr, spans, touch), vol))
+                return bad
+        at += len(want)
     return bad
 
 

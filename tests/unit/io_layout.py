@@ -68,6 +68,27 @@ with h5py.File(path, "r") as f:
     for name in C.STRESS:
         ds = f["stress/" + name]
         check(ds.shape == (N, 3, 3) and ds.attrs["units"] == "Pa", "stress/%s shape/units" % name)
+        check(ds.dims[0][0].name == "/series/time", "stress/%s time scale" % name)
+
+    # /clusters: the ragged per-record cluster table (first/count per record, one row per cluster)
+    cl = f["clusters"]
+    for name in ("first", "count"):
+        ds = cl[name]
+        check(ds.shape == (N,) and ds.maxshape == (None,) and ds.chunks is not None, "clusters/%s shape" % name)
+        check(ds.attrs["units"] == "1" and ds.dtype.kind == "i", "clusters/%s units/dtype" % name)
+        check(len(ds.dims[0]) == 1 and ds.dims[0][0].name == "/series/time", "clusters/%s time scale" % name)
+    n_rows = sum(len(C.cluster_rows(i)) for i in range(N))
+    for name, (units, kind) in C.CLUSTER_COLS.items():
+        ds = cl[name]
+        check(ds.shape == (n_rows,) and ds.maxshape == (None,), "clusters/%s shape %s" % (name, ds.shape))
+        check(ds.attrs["units"] == units, "clusters/%s units %r" % (name, ds.attrs["units"]))
+        check(ds.dtype.kind == kind, "clusters/%s dtype %s" % (name, ds.dtype))
+    check(list(cl["kind"].attrs["names"]) == ["liquid", "gas"], "clusters/kind names")
+    n_refs = sum(len(r[3]) for i in range(N) for r in C.cluster_rows(i))
+    check(cl["grains"].shape == (n_refs,) and cl["grains"].attrs["units"] == "1", "clusters/grains shape")
+    # the counts agree with the series' cluster counts
+    liquid = np.bincount(cl["record"][:][cl["kind"][:] == 0], minlength=N)
+    check(np.array_equal(liquid, f["series/n_liquid_clusters"][:]), "clusters vs series/n_liquid_clusters")
 
     S = 3
     st = f["stages"]
@@ -126,6 +147,21 @@ with h5py.File(path, "r") as f:
         for fld in ("phi", "pressure", "velocity", "solid"):
             for a in ("step", "time", "dx", "origin"):
                 check(a in g[fld].attrs, "fields/%d/%s lacks attribute %s" % (k, fld, a))
+
+# a resume keeps the clusters of the kept records and appends after them, with no gap or duplicate
+import shutil  # noqa: E402
+resumed = os.path.join(d, "resumed.h5")
+shutil.copy(path, resumed)
+subprocess.run([demo, "resume", resumed, "12", "30"], check=True)
+with h5py.File(resumed, "r") as f:
+    check(f["series/seq"].shape == (30,), "resumed file holds %s records" % (f["series/seq"].shape,))
+    for b in C.check_clusters(f, 30):
+        check(False, "resumed " + b)
+    n_rows = sum(len(C.cluster_rows(i)) for i in range(30))
+    check(f["clusters/id"].shape == (n_rows,), "resumed cluster table has %d rows, want %d"
+          % (f["clusters/id"].shape[0], n_rows))
+    n_refs = sum(len(r[3]) for i in range(30) for r in C.cluster_rows(i))
+    check(f["clusters/grains"].shape == (n_refs,), "resumed clusters/grains length")
 
 # the plot example of docs/results.md runs on this file
 src = os.environ.get("MSC_SOURCE_DIR", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))

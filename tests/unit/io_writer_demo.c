@@ -3,10 +3,15 @@
  *     3 grains, 50 records, 3 stages, 2 snapshots, then close.
  *   io_writer_demo forever OUT.h5 SLEEP_MS [N_GRAINS]
  *     appends records until killed, printing "flushed SEQ" after each flush (3 grains by default).
+ *   io_writer_demo resume OUT.h5 KEEP N
+ *     reopens OUT.h5 for a resume keeping KEEP records, appends records KEEP .. N-1, closes.
  *   io_writer_demo checkpoints PATH BYTES
  *     writes checkpoint generations 0, 1, ... until killed, printing "checkpoint G" after each.
- * Every value is a formula of (record, grain, component) that the scripts recompute (io_common.py). */
+ * Every value is a formula of (record, grain, component) that the scripts recompute (io_common.py), the
+ * /clusters rows too (fill_clusters). */
 #include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,8 +28,51 @@ static double stress_value(int kind, long i, int a, int b) {
   return kind * 100.0 + (double)i + 0.1 * a + 0.01 * b;
 }
 
+/* Record i's clusters (io_common.cluster_rows): i % 5 liquid clusters, liquid cluster l of volume 10 (l + 1)
+ * + i cells touching grains 0 .. l % 3, spans l & 3, on a wall face when l is odd; one gas cluster of 1000 +
+ * i cells touching every grain, spanning x, y and z. One cell is 1e-12 m^3. The arrays are static: the writer
+ * copies them at the append. */
+static void fill_clusters(msc_record *r, long i) {
+  static double lv[5], gv[1];
+  static int lcount[5], loff[6], lgrains[15], goff[2] = {0, 3}, ggrains[3] = {0, 1, 2}, gcount[1] = {3};
+  static bool ltouch[5], gtouch[1];
+  static uint8_t lspans[5], gspans[1] = {7};
+  static msc_clusters liquid, gas;
+  int nl = (int)(i % 5), at = 0;
+  for (int l = 0; l < nl; l++) {
+    lv[l] = 10.0 * (l + 1) + (double)i;
+    loff[l] = at;
+    for (int g = 0; g <= l % 3; g++) lgrains[at++] = g;
+    lcount[l] = l % 3 + 1;
+    ltouch[l] = l % 2 == 1;
+    lspans[l] = (uint8_t)(l & 3);
+  }
+  loff[nl] = at;
+  liquid = (msc_clusters){.count = nl,
+                          .volume = lv,
+                          .n_grains_touched = lcount,
+                          .grains = lgrains,
+                          .grains_offset = loff,
+                          .touches_boundary = ltouch,
+                          .spans = lspans,
+                          .largest = -1};
+  gv[0] = 1000.0 + (double)i;
+  gas = (msc_clusters){.count = 1,
+                       .volume = gv,
+                       .n_grains_touched = gcount,
+                       .grains = ggrains,
+                       .grains_offset = goff,
+                       .touches_boundary = gtouch,
+                       .spans = gspans,
+                       .largest = 0};
+  r->liquid_clusters = &liquid;
+  r->gas_clusters = &gas;
+  r->cluster_cell_volume = 1e-12;
+}
+
 static void fill_record(msc_record *r, long i, double buf[7][NG * 3], int n_grains) {
   memset(r, 0, sizeof *r);
+  fill_clusters(r, i);
   r->seq = i;
   r->step = 200 * i;
   r->time = 1e-3 * (double)i;
@@ -211,6 +259,21 @@ static int forever_many(const char *path, long ms, int n) {
   }
 }
 
+/* resume: reopen a file, keep its first `keep` records (and every stage and snapshot), append up to n */
+static int resume(const char *path, long keep, long n) {
+  msc_error e;
+  msc_h5_writer *w;
+  if (msc_h5_open(path, NULL, true, keep, -1, -1, &w, &e)) return fail("resume", &e);
+  double buf[7][NG * 3];
+  for (long i = keep; i < n; i++) {
+    msc_record r;
+    fill_record(&r, i, buf, NG);
+    if (msc_h5_append_record(w, &r, &e)) return fail("append", &e);
+  }
+  if (msc_h5_close(w, &e)) return fail("close", &e);
+  return 0;
+}
+
 static int checkpoints(const char *path, size_t bytes) {
   unsigned char *blob = malloc(bytes ? bytes : 1);
   if (!blob) return 1;
@@ -241,9 +304,10 @@ int main(int argc, char **argv) {
   if (argc >= 5 && strcmp(argv[1], "forever") == 0 && atoi(argv[4]) != NG)
     return forever_many(argv[2], atol(argv[3]), atoi(argv[4]) > 0 ? atoi(argv[4]) : 1);
   if (argc >= 4 && strcmp(argv[1], "forever") == 0) return forever(argv[2], atol(argv[3]));
+  if (argc >= 5 && strcmp(argv[1], "resume") == 0) return resume(argv[2], atol(argv[3]), atol(argv[4]));
   if (argc >= 4 && strcmp(argv[1], "checkpoints") == 0) return checkpoints(argv[2], (size_t)atol(argv[3]));
-  fprintf(
-      stderr,
-      "usage: io_writer_demo layout OUT.h5 | forever OUT.h5 SLEEP_MS [N_GRAINS] | checkpoints PATH BYTES\n");
+  fprintf(stderr,
+          "usage: io_writer_demo layout OUT.h5 | forever OUT.h5 SLEEP_MS [N_GRAINS] | resume OUT.h5 KEEP N | "
+          "checkpoints PATH BYTES\n");
   return 2;
 }

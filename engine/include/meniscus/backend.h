@@ -52,6 +52,13 @@ typedef struct msc_reduction {
   double *force_pressure; /* pressure (suction) part: sum -p n dA */
   double *force_viscous;  /* viscous part */
   double *torque;         /* about the sphere centre */
+  /* The force and torque for the two-way coupling (dem engineer): the momentum the fluid actually hands to
+   * each sphere, i.e. the momentum exchange at the fluid node without the extrapolation to the wall point
+   * (which the reported force uses for accuracy but which is not what the fluid loses, so a free grain
+   * driven by it gains momentum from nothing), plus the capillary part as in `force`. May be NULL; a backend
+   * that does not fill it leaves it untouched. */
+  double *force_coupling;
+  double *torque_coupling;
 } msc_reduction;
 
 typedef struct msc_backend msc_backend; /* opaque, owned by the implementation */

@@ -1,4 +1,4 @@
-/* Results in HDF5 (docs/results.md): series appended live, per-grain and stress datasets per record,
+/* Results in HDF5 (docs/results.md): series appended live, per-grain, stress and cluster datasets per record,
  * stage-end values, snapshots with an XDMF sidecar; checkpoints written atomically. One writer thread per
  * file, fed by a queue; every append is flushed so a reader (or a kill -9) never finds a corrupt file. */
 #ifndef MENISCUS_H5IO_H

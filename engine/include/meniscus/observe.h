@@ -36,7 +36,7 @@ typedef struct msc_record {
   double suction;       /* Pa, p_gas - p_liquid, volume-weighted over liquid clusters */
   double p_cap;         /* Pa, tr(sigma_cap)/3 */
   double chi;           /* p_cap / suction */
-  double residual;      /* convergence residual of the current stage (relative change per window) */
+  double residual;      /* convergence residual of the current stage (relative change per 200 steps) */
   double max_velocity;  /* m/s */
   double mlups;         /* lattice updates per second (millions) since the last record */
   int n_grains;
@@ -51,6 +51,10 @@ typedef struct msc_record {
   int n_liquid_clusters, n_gas_clusters;
   msc_regime regime;
   unsigned flags; /* MSC_RECORD_* */
+  /* added (io_stab, issue 6): this record's cluster tables for /clusters (docs/results.md), NULL when it has
+   * none (dry, one fluid, non-finite fields); their volumes are in cells: times cluster_cell_volume (m^3) */
+  const struct msc_clusters *liquid_clusters, *gas_clusters;
+  double cluster_cell_volume;
 } msc_record;
 
 typedef struct msc_stage_result {

@@ -8,6 +8,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "meniscus/backend.h"
 #include "meniscus/observe.h"
 #include "meniscus/plan.h"
 #include "meniscus/scene.h"
@@ -51,6 +52,9 @@ typedef struct msc_run_options {
   int device_index;            /* for cuda; -1 = from the scene */
   int threads;                 /* OpenMP threads for cpu, 0 = default */
   msc_run_callbacks cb;
+  /* added (mpi, issue 10): the backend to use instead of the one the scene's device picks, e.g. the CPU
+   * backend over MPI ranks (engine/mpi/run_mpi.c); NULL: chosen from the scene */
+  const msc_backend_ops *backend;
 } msc_run_options;
 
 typedef enum msc_run_status {

@@ -66,6 +66,8 @@ typedef struct msc_packing {
   double confining_stress; /* Pa, NAN if unset */
   int container_walls[6];  /* added by issue 5: indices in scene walls of the six walls msc_packing_generate
                               adds */
+  bool generated; /* (dem) set by msc_packing_generate: the scene's grains and container walls are its
+                     output, so grains + packing is then no contradiction */
 } msc_packing;
 
 typedef struct msc_bridge {

@@ -13,9 +13,9 @@
 extern "C" {
 #endif
 
-/* In place, on every rank: sums (volumes, kinetic energy, the per-sphere force and torque arrays when not
- * NULL, which must be NULL on all ranks or none), maxima (max_speed, phi_max), minimum (phi_min) and the
- * logical and of `finite`. Every rank ends with bit-identical values, so stage decisions taken from them
+/* In place, on every rank: sums (volumes, kinetic energy, the per-sphere force, torque and coupling arrays
+ * when not NULL, which must be NULL on all ranks or none), maxima (max_speed, phi_max), minimum (phi_min) and
+ * the logical and of `finite`. Every rank ends with bit-identical values, so stage decisions taken from them
  * agree: the scalars are gathered and summed in rank order, the arrays reduced to rank 0 and broadcast. */
 int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err);
 

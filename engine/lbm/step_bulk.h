@@ -1,0 +1,58 @@
+/* The bulk fast path of the CPU step (docs/model.md section 12): every cell with no solid among its 26
+ * neighbours (kind FLUID, or no solid map) is updated in blocks of consecutive x with SIMD across the block;
+ * the generic code of step.c keeps the cells next to solids (moving-wall bounce-back). Every cell goes
+ * through the same floating-point operations in the same order as cell_update() of step.c, so the result is
+ * bit-identical (tests/unit/lbm_bulk_identity.c). */
+#ifndef MSC_LBM_STEP_BULK_H
+#define MSC_LBM_STEP_BULK_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "lbm/cpu_state.h"
+#include "lbm/kernel_params.h"
+
+/* values of msc_backend.kernel_variant */
+enum {
+  MSC_LBM_KERNEL_AUTO = 0,    /* bulk path with the widest SIMD the CPU has (default) */
+  MSC_LBM_KERNEL_GENERIC = 1, /* every cell through the generic code of step.c (reference, tests) */
+  MSC_LBM_KERNEL_SSE2 = 2,    /* bulk path, 2 lanes (any x86-64) */
+  MSC_LBM_KERNEL_AVX2 = 3,    /* bulk path, 4 lanes */
+  MSC_LBM_KERNEL_AVX512 = 4   /* bulk path, 8 lanes */
+};
+
+/* Per-sweep context of the bulk path (built before the parallel loop, read-only inside it). */
+typedef struct msc_bulk {
+  int variant; /* MSC_LBM_KERNEL_SSE2 .. AVX512 */
+  int q, qp;
+  bool mrt;
+  int nx, ny;
+  size_t n;
+  const uint8_t *kind;
+  const double *phi;
+  size_t spx, spy;
+  const int *nbr[3];       /* neighbour tables of the backend (periodic wrap, -1 beyond a wall face) */
+  int e[27][3], opp[27];   /* hydro velocity set */
+  int ep[15][3], oppp[15]; /* phase velocity set */
+  ptrdiff_t poff[27];      /* phi stencil offsets in the padded grid */
+  msc_kparams k;
+  struct {
+    double tau, omega, h2r, ir; /* one fluid: the per-cell constants of hydro_moments, same operations */
+  } one;
+} msc_bulk;
+
+/* Fills bk and returns true when the bulk path takes this step's cells of kind FLUID (all when no solid map);
+ * false: the generic path does every cell (variant GENERIC, the link-force option, a CPU or lattice the bulk
+ * path does not cover). */
+bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk);
+/* Collides every such cell of row (y, z): g (and h) from gs (hs) into gd (hd). */
+void msc_lbm_bulk_row(const msc_bulk *bk, int y, int z, const double *gs, double *gd, const double *hs,
+                      double *hd);
+/* phi of every such cell of row (y, z): the sum of the h streamed into it, into the padded grid */
+void msc_lbm_bulk_phi_row(const msc_bulk *bk, int y, int z, const double *hs, double *phi);
+/* the variant msc_lbm_bulk_prepare picks for MSC_LBM_KERNEL_AUTO on this CPU */
+int msc_lbm_bulk_best_variant(void);
+/* whether this CPU can run a variant */
+bool msc_lbm_bulk_supported(int variant);
+
+#endif

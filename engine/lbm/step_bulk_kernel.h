@@ -1,0 +1,346 @@
+/* One instance of the bulk kernels of step_bulk.c, BK_V cells along x per block (GCC vector extensions).
+ * Included by step_bulk.c once per instruction set with:
+ *   BK_V       lanes (1, 2, 4, 8)
+ *   BK_SUFFIX  name suffix of this instance
+ *   BK_TARGET  function attributes (target ISA) or empty
+ *   BK_SQRT(v) lane-wise correctly rounded square root of a vector
+ *   BK_SHORT   (BK_V > 1) the 1-lane row-run function, for runs shorter than BK_V
+ *
+ * Bit-identity with step.c (cell_update of a cell without solid neighbours, link force off): every
+ * expression below is the expression of the reference with the same association, written lane-wise. Three
+ * rewrites are exact in IEEE arithmetic:
+ *  - c * v with a lattice constant c = +1 or -1 is v or -v (and s + (-v) is s - v);
+ *  - c * v with c = 0 is 0.0 * v, computed once per cell (it carries v's sign, which can matter);
+ *  - in a sum that starts from the literal +0 (moments, gradient), a term 0 * v (= +-0 for finite v) is
+ *    skipped: such a sum is never -0 (x + y = -0 needs both -0 under round-to-nearest), and s + (+-0) = s
+ *    for every other s.
+ * Nothing else is reordered or contracted (no FMA: the ISA targets do not enable it and ISO C mode keeps
+ * -ffp-contract=off). */
+
+#define BK_CAT2(a, b) a##b
+#define BK_CAT(a, b) BK_CAT2(a, b)
+#define BK_FN(name) BK_CAT(name, BK_SUFFIX)
+#define VD BK_CAT(bk_vd, BK_SUFFIX)
+#define VI BK_CAT(bk_vi, BK_SUFFIX)
+
+typedef double VD __attribute__((vector_size(8 * BK_V), aligned(8), may_alias));
+typedef long long VI __attribute__((vector_size(8 * BK_V)));
+
+#define LD(p) (*(const VD *)(p))
+#define ST(p, v) (*(VD *)(p) = (v))
+/* all lanes = s, exactly (1.0 * s is s for every s, -0 included) */
+#define VSET(s) (((VD){0} + 1.0) * (s))
+/* c * v for a lattice constant c in {-1, 0, 1}; zv = 0.0 * v */
+#define TERM(c, v, zv) ((c) == 0 ? (zv) : (c) > 0 ? (v) : -(v))
+/* acc += c * v, acc a sum started at +0, c in {-1, 0, 1} (the 0 term skipped, see above) */
+#define ACC(acc, c, v)                                                                                       \
+  do {                                                                                                       \
+    if ((c) > 0)                                                                                             \
+      (acc) += (v);                                                                                          \
+    else if ((c) < 0)                                                                                        \
+      (acc) -= (v);                                                                                          \
+  } while (0)
+
+/* Collides the BK_V cells c .. c + BK_V - 1 (padded index pc of the first): cell_update of step.c. The
+ * population a streamed into the first cell is gp[a][x] (hp[a][x] for h), the next ones follow along x,
+ * except at the row ends: fix & 1: lane 0 is x = 0, fix & 2: lane BK_V - 1 is x = nx - 1, whose
+ * populations crossing the x boundary come from ends (wrap or bounce-back). The lane loaded before the fix
+ * lies inside the array (msc_lbm_bulk_prepare checks the velocity-set order that guarantees it). */
+BK_TARGET static inline __attribute__((always_inline)) void
+BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, const double *const *gp,
+                 const double *const *hp, const bk_ends *ends, int fix, size_t x, size_t c, size_t pc,
+                 double *restrict gd, double *restrict hd) {
+  const msc_kparams *k = &bk->k;
+  const size_t n = bk->n;
+  const bool two = QP != 0;
+  const double cs2 = 1.0 / 3.0;
+  VD phi = {0}, grad[3] = {{0}, {0}, {0}}, lap = {0};
+  if (two) {
+    /* grad_lap (docs/model.md section 4) */
+    const double *ph = bk->phi + pc;
+    phi = LD(ph);
+    const VD p0 = phi;
+    VD gx = {0}, gy = {0}, gz = {0}, l = {0};
+#pragma GCC unroll 27
+    for (int a = 1; a < Q; a++) {
+      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+      const VD pa = LD(ph + bk->poff[a]);
+      const double w = MSC_W(Q, a);
+      ACC(gx, ex, w * pa);
+      ACC(gy, ey, w * pa);
+      ACC(gz, ez, w * pa);
+      l += w * (pa - p0);
+    }
+    grad[0] = 3.0 * gx;
+    grad[1] = 3.0 * gy;
+    grad[2] = 3.0 * gz;
+    lap = 6.0 * l;
+  }
+  /* pull (constant offsets) and hydro_moments (section 3.1) */
+  VD g[27];
+#pragma GCC unroll 27
+  for (int a = 0; a < Q; a++) {
+    g[a] = LD(gp[a] + x);
+    if (MSC_EX(Q, a, 0) > 0 && (fix & 1)) g[a][0] = *ends->g0[a];
+    if (MSC_EX(Q, a, 0) < 0 && (fix & 2)) g[a][BK_V - 1] = *ends->g1[a];
+  }
+  VD p = {0}, j[3] = {{0}, {0}, {0}}, m2[6] = {{0}, {0}, {0}, {0}, {0}, {0}};
+#pragma GCC unroll 27
+  for (int a = 0; a < Q; a++) {
+    const VD ga = g[a];
+    const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+    p += ga;
+    ACC(j[0], ex, ga);
+    ACC(j[1], ey, ga);
+    ACC(j[2], ez, ga);
+    ACC(m2[0], ex * ex, ga);
+    ACC(m2[1], ey * ey, ga);
+    ACC(m2[2], ez * ez, ga);
+    ACC(m2[3], ex * ey, ga);
+    ACC(m2[4], ex * ez, ga);
+    ACC(m2[5], ey * ez, ga);
+  }
+  VD rho = {0}, nu = {0}, F0[3] = {{0}, {0}, {0}}, gr[3] = {{0}, {0}, {0}};
+  if (two) {
+    rho = k->rho_g + phi * k->drho;
+    const VD mu = 4.0 * k->beta * phi * (phi - 1.0) * (phi - 0.5) - k->kappa * lap;
+    /* fmin(fmax(phi, 0), 1); the sign of a zero here cannot reach the result (it is added to mu_g, 1/mu_g) */
+    VD pcl = (VD)((VI)phi & (phi > 0.0));
+    const VD one = VSET(1.0);
+    const VI below = pcl < 1.0;
+    pcl = (VD)(((VI)pcl & below) | ((VI)one & ~below));
+    const VD mu_visc = k->harmonic ? 1.0 / ((1.0 - pcl) * k->inv_mu_g + pcl * k->inv_mu_l)
+                                   : k->mu_g + pcl * (k->mu_l - k->mu_g);
+    nu = mu_visc / rho;
+    for (int d = 0; d < 3; d++) {
+      F0[d] = mu * grad[d] + (rho - k->rho_ref) * k->grav[d] + k->fext[d];
+      gr[d] = k->drho * grad[d];
+      F0[d] -= p * cs2 * gr[d];
+    }
+  } else {
+    for (int d = 0; d < 3; d++) F0[d] = VSET(k->fext[d]);
+  }
+  /* one fluid: tau, omega, 1/(2 rho), 1/rho are the same in every cell, computed once (msc_bulk.one) */
+  const VD tau = two ? nu / cs2 + 0.5 : VSET(bk->one.tau);
+  const VD omega = two ? 1.0 / tau : VSET(bk->one.omega);
+  const VD h2r = two ? 0.5 / rho : VSET(bk->one.h2r);
+  VD u[3] = {j[0] + F0[0] * h2r, j[1] + F0[1] * h2r, j[2] + F0[2] * h2r};
+  VD F[3] = {F0[0], F0[1], F0[2]};
+  if (two) {
+    const VD pn[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1],
+                      m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
+                      m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
+    const VD cc = -(tau - 0.5) / tau;
+    const VD Fm[3] = {cc * (pn[0] * gr[0] + pn[3] * gr[1] + pn[4] * gr[2]),
+                      cc * (pn[3] * gr[0] + pn[1] * gr[1] + pn[5] * gr[2]),
+                      cc * (pn[4] * gr[0] + pn[5] * gr[1] + pn[2] * gr[2])};
+    for (int d = 0; d < 3; d++) {
+      F[d] += Fm[d];
+      u[d] += Fm[d] * h2r;
+    }
+  }
+  const VD pneq[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1],
+                      m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
+                      m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
+  /* hydro_collide (sections 3.2, 3.3) */
+  const VD ir = two ? 1.0 / rho : VSET(bk->one.ir);
+  if (mrt) {
+    const VD m1[3] = {u[0] + 0.5 * F[0] * ir, u[1] + 0.5 * F[1] * ir, u[2] + 0.5 * F[2] * ir};
+    const VD r = 1.0 - omega, fo = (1.0 - 0.5 * omega) * ir;
+    const VD A[6] = {u[0] * u[0] + r * pneq[0] + fo * 2.0 * u[0] * F[0],
+                     u[1] * u[1] + r * pneq[1] + fo * 2.0 * u[1] * F[1],
+                     u[2] * u[2] + r * pneq[2] + fo * 2.0 * u[2] * F[2],
+                     u[0] * u[1] + r * pneq[3] + fo * (u[0] * F[1] + u[1] * F[0]),
+                     u[0] * u[2] + r * pneq[4] + fo * (u[0] * F[2] + u[2] * F[0]),
+                     u[1] * u[2] + r * pneq[5] + fo * (u[1] * F[2] + u[2] * F[1])};
+    const VD trA = A[0] + A[1] + A[2];
+    const VD zm[3] = {0.0 * m1[0], 0.0 * m1[1], 0.0 * m1[2]};
+    const VD zA[6] = {0.0 * A[0], 0.0 * A[1], 0.0 * A[2], 0.0 * A[3], 0.0 * A[4], 0.0 * A[5]};
+#pragma GCC unroll 27
+    for (int a = 0; a < Q; a++) {
+      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+      const VD em = TERM(ex, m1[0], zm[0]) + TERM(ey, m1[1], zm[1]) + TERM(ez, m1[2], zm[2]);
+      const VD eAe =
+          TERM(ex * ex, A[0], zA[0]) + TERM(ey * ey, A[1], zA[1]) + TERM(ez * ez, A[2], zA[2]) +
+          2.0 * (TERM(ex * ey, A[3], zA[3]) + TERM(ex * ez, A[4], zA[4]) + TERM(ey * ez, A[5], zA[5]));
+      ST(gd + (size_t)a * n + c, MSC_W(Q, a) * (p + 3.0 * em + 4.5 * eAe - 1.5 * trA));
+    }
+  } else {
+    const VD uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    const VD uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
+    const VD fo = 1.0 - 0.5 * omega;
+    const VD zu[3] = {0.0 * u[0], 0.0 * u[1], 0.0 * u[2]};
+    const VD zF[3] = {0.0 * F[0], 0.0 * F[1], 0.0 * F[2]};
+#pragma GCC unroll 27
+    for (int a = 0; a < Q; a++) {
+      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+      const VD eu = TERM(ex, u[0], zu[0]) + TERM(ey, u[1], zu[1]) + TERM(ez, u[2], zu[2]);
+      const VD eF = TERM(ex, F[0], zF[0]) + TERM(ey, F[1], zF[1]) + TERM(ez, F[2], zF[2]);
+      const double w = MSC_W(Q, a);
+      const VD geq = w * (p + 3.0 * eu + 4.5 * eu * eu - 1.5 * uu);
+      const VD guo = w * (3.0 * eF + 9.0 * eu * eF - 3.0 * uF) * ir;
+      ST(gd + (size_t)a * n + c, g[a] - omega * (g[a] - geq) + fo * guo);
+    }
+  }
+  if (two) {
+    /* pull of h and phase_collide (section 2) */
+    VD h[15];
+#pragma GCC unroll 15
+    for (int a = 0; a < QP; a++) {
+      h[a] = LD(hp[a] + x);
+      if (MSC_EX(QP, a, 0) > 0 && (fix & 1)) h[a][0] = *ends->h0[a];
+      if (MSC_EX(QP, a, 0) < 0 && (fix & 2)) h[a][BK_V - 1] = *ends->h1[a];
+    }
+    const VD gn = BK_SQRT(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]) + 1e-12;
+    const VD lam = k->four_over_w * phi * (1.0 - phi) * k->tau_phase_m_half / gn;
+    const double ics2 = 1.0 / MSC_CS2(QP);
+    const VD zu[3] = {0.0 * u[0], 0.0 * u[1], 0.0 * u[2]};
+    const VD zg[3] = {0.0 * grad[0], 0.0 * grad[1], 0.0 * grad[2]};
+#pragma GCC unroll 15
+    for (int a = 0; a < QP; a++) {
+      const int ex = MSC_EX(QP, a, 0), ey = MSC_EX(QP, a, 1), ez = MSC_EX(QP, a, 2);
+      const double w = MSC_W(QP, a);
+      const VD eu = TERM(ex, u[0], zu[0]) + TERM(ey, u[1], zu[1]) + TERM(ez, u[2], zu[2]);
+      const VD en = TERM(ex, grad[0], zg[0]) + TERM(ey, grad[1], zg[1]) + TERM(ez, grad[2], zg[2]);
+      const VD heq = w * (phi * (1.0 + eu * ics2) + lam * en);
+      ST(hd + (size_t)a * n + c, h[a] - k->omega_phase * (h[a] - heq));
+    }
+  }
+}
+
+/* phi of the BK_V cells from x (gather_phi of step.c): the sum of the streamed h; fix as for bk_block_ */
+BK_TARGET static inline __attribute__((always_inline)) void BK_FN(bk_phi_block_)(const int QP,
+                                                                                 const double *const *hp,
+                                                                                 const bk_ends *ends, int fix,
+                                                                                 size_t x, double *phi) {
+  VD s = {0};
+#pragma GCC unroll 15
+  for (int a = 0; a < QP; a++) {
+    VD h = LD(hp[a] + x);
+    if (MSC_EX(QP, a, 0) > 0 && (fix & 1)) h[0] = *ends->h0[a];
+    if (MSC_EX(QP, a, 0) < 0 && (fix & 2)) h[BK_V - 1] = *ends->h1[a];
+    s += h;
+  }
+  ST(phi, s);
+}
+
+/* A run of len >= BK_V consecutive cells from x (cell c, padded pc): blocks of BK_V; the last block overlaps
+ * the previous one when BK_V does not divide len (it recomputes a few cells from the same, unchanged source
+ * populations, so it writes the same values). at0: the run starts at x = 0; at1: it ends at x = nx - 1.
+ * phi != NULL: gather phi instead of colliding. */
+BK_TARGET static void BK_FN(bk_run_)(const msc_bulk *bk, const double *const *gp, const double *const *hp,
+                                     const bk_ends *ends, bool at0, bool at1, size_t x, size_t c, size_t pc,
+                                     int len, double *gd, double *hd, double *phi) {
+  const size_t last = (size_t)(len - BK_V);
+  /* fix bits of the block at i: the first block holds x = 0 in lane 0, the last one x = nx - 1 in lane V-1 */
+#define BK_FIX(i) ((at0 && (i) == 0 ? 1 : 0) | (at1 && (i) == last ? 2 : 0))
+  if (phi) {
+#define BK_CASE(QP_)                                                                                         \
+  if (bk->qp == QP_) {                                                                                       \
+    for (size_t i = 0; i + BK_V <= (size_t)len; i += BK_V)                                                   \
+      BK_FN(bk_phi_block_)(QP_, hp, ends, BK_FIX(i), x + i, phi + pc + i);                                   \
+    if (len % BK_V) BK_FN(bk_phi_block_)(QP_, hp, ends, BK_FIX(last), x + last, phi + pc + last);            \
+    return;                                                                                                  \
+  }
+    BK_CASE(7)
+    BK_CASE(15)
+#undef BK_CASE
+    return;
+  }
+#define BK_CASE(Q_, QP_, M_)                                                                                 \
+  if (bk->q == Q_ && bk->qp == QP_ && bk->mrt == M_) {                                                       \
+    size_t i = 0;                                                                                            \
+    for (; i + BK_V <= (size_t)len; i += BK_V)                                                               \
+      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(i), x + i, c + i, pc + i, gd, hd);              \
+    if (i < (size_t)len)                                                                                     \
+      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(last), x + last, c + last, pc + last, gd, hd);  \
+    return;                                                                                                  \
+  }
+  BK_CASE(19, 0, true)
+  BK_CASE(19, 7, true)
+  BK_CASE(19, 15, true)
+  BK_CASE(27, 0, true)
+  BK_CASE(27, 7, true)
+  BK_CASE(27, 15, true)
+  BK_CASE(19, 0, false)
+  BK_CASE(19, 7, false)
+  BK_CASE(19, 15, false)
+  BK_CASE(27, 0, false)
+  BK_CASE(27, 7, false)
+  BK_CASE(27, 15, false)
+#undef BK_CASE
+#undef BK_FIX
+}
+
+#if BK_V > 1
+/* Every cell of row (y, z) that has no solid among its neighbours (kind FLUID, or no solid map): the
+ * populations streamed in come from a neighbour (periodic wrap) or bounce back at a wall face, never from a
+ * solid, which is all pull_slow of step.c does for such cells. The source of each direction is one
+ * contiguous row (or the cell's own opposite population at a wall face), except for the populations that
+ * cross the x boundary into x = 0 and x = nx - 1 (bk_ends). Runs of such cells shorter than BK_V go through
+ * the 1-lane instance. */
+BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const double *gs, double *gd,
+                                     const double *hs, double *hd, double *phi) {
+  const int nx = bk->nx, q = phi ? 0 : bk->q, qp = bk->qp;
+  const size_t n = bk->n;
+  const size_t row = (size_t)nx * ((size_t)y + (size_t)bk->ny * (size_t)z);
+  const size_t prow = 1 + bk->spx * (size_t)(y + 1) + bk->spy * (size_t)(z + 1); /* padded x = 0 */
+  const int *nbx = bk->nbr[0], *nby = bk->nbr[1] + 3 * y, *nbz = bk->nbr[2] + 3 * z;
+  const double *gp[27], *hp[15];
+  bk_ends ends;
+  /* source of direction e into cell (x, y, z) when x - e_x is found through the neighbour table */
+#define BK_SRC(buf, a, ao, e, xc)                                                                            \
+  (nbx[3 * (xc) + 1 - (e)[0]] < 0 || nby[1 - (e)[1]] < 0 || nbz[1 - (e)[2]] < 0                              \
+       ? (buf) + (size_t)(ao)*n + row + (size_t)(xc)                                                         \
+       : (buf) + (size_t)(a)*n + (size_t)nbx[3 * (xc) + 1 - (e)[0]] +                                        \
+             (size_t)nx * ((size_t)nby[1 - (e)[1]] + (size_t)bk->ny * (size_t)nbz[1 - (e)[2]]))
+  for (int a = 0; a < q; a++) {
+    const int *e = bk->e[a];
+    const int sy = nby[1 - e[1]], sz = nbz[1 - e[2]];
+    gp[a] = sy < 0 || sz < 0
+                ? gs + (size_t)bk->opp[a] * n + row
+                : gs + (size_t)a * n + (size_t)nx * ((size_t)sy + (size_t)bk->ny * (size_t)sz) - e[0];
+    ends.g0[a] = e[0] > 0 ? BK_SRC(gs, a, bk->opp[a], e, 0) : NULL;
+    ends.g1[a] = e[0] < 0 ? BK_SRC(gs, a, bk->opp[a], e, nx - 1) : NULL;
+  }
+  for (int a = 0; a < qp; a++) {
+    const int *e = bk->ep[a];
+    const int sy = nby[1 - e[1]], sz = nbz[1 - e[2]];
+    hp[a] = sy < 0 || sz < 0
+                ? hs + (size_t)bk->oppp[a] * n + row
+                : hs + (size_t)a * n + (size_t)nx * ((size_t)sy + (size_t)bk->ny * (size_t)sz) - e[0];
+    ends.h0[a] = e[0] > 0 ? BK_SRC(hs, a, bk->oppp[a], e, 0) : NULL;
+    ends.h1[a] = e[0] < 0 ? BK_SRC(hs, a, bk->oppp[a], e, nx - 1) : NULL;
+  }
+#undef BK_SRC
+  int x = 0;
+  while (x < nx) {
+    if (bk->kind && bk->kind[row + (size_t)x] != MSC_CELL_FLUID) {
+      x++;
+      continue;
+    }
+    int e = x + 1;
+    if (bk->kind)
+      while (e < nx && bk->kind[row + (size_t)e] == MSC_CELL_FLUID) e++;
+    else
+      e = nx;
+    const int len = e - x;
+    if (len >= BK_V) BK_FN(bk_run_)
+    (bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd, hd, phi);
+    else BK_SHORT(bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd,
+                  hd, phi);
+    x = e;
+  }
+}
+#endif
+
+#undef ACC
+#undef TERM
+#undef VSET
+#undef ST
+#undef LD
+#undef VI
+#undef VD
+#undef BK_FN
+#undef BK_CAT
+#undef BK_CAT2

@@ -1,0 +1,162 @@
+/* Helpers for a CPU backend that is one rank's window of a z-slab decomposition (subdomain.h). The loops
+ * repeat those of backend_cpu.c (cpu_reduce, cpu_init_fields) and volume.c over a range of planes, in the
+ * same z-major order, so that a chain over the ranks gives the single-rank sums bit for bit. */
+#include "lbm/subdomain.h"
+
+#include <math.h>
+
+#include "lbm/cpu_state.h"
+#include "lbm/lattice.h"
+
+double *msc_lbm_sub_dist(msc_backend *b, int which, int *q, size_t *cells) {
+  *cells = b->n;
+  if (which == 0) {
+    *q = b->q;
+    return b->g[b->cur];
+  }
+  *q = b->two_phase ? b->qp : 0;
+  return b->two_phase ? b->h[b->cur] : NULL;
+}
+
+size_t msc_lbm_sub_plane(const msc_backend *b) {
+  return (size_t)b->nx * (size_t)b->ny;
+}
+
+void msc_lbm_sub_set_window(msc_backend *b, int origin_z, int period_z) {
+  b->origin[2] = origin_z;
+  b->geo_period[2] = period_z;
+}
+
+void msc_lbm_sub_touch(msc_backend *b) {
+  b->phi_fresh = false;
+}
+
+double *msc_lbm_sub_phi(msc_backend *b) {
+  return b->phi;
+}
+
+bool msc_lbm_sub_phi_fresh(const msc_backend *b) {
+  return b->two_phase && b->phi_fresh;
+}
+
+static bool solid_at(const msc_lbm *b, size_t c) {
+  return b->kind && b->kind[c] == MSC_CELL_SOLID;
+}
+
+void msc_lbm_sub_phi_sum(const msc_backend *b, int z_lo, int z_hi, double *phisum, double *cells) {
+  double s = *phisum, n = *cells;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        if (solid_at(b, msc_lbm_idx(b, x, y, z))) continue;
+        if (b->two_phase) s += b->phi[msc_lbm_pad(b, x, y, z)];
+        n += 1;
+      }
+  *phisum = s;
+  *cells = n;
+}
+
+void msc_lbm_sub_set_rho_ref(msc_backend *b, double phisum, double cells) {
+  if (!b->two_phase)
+    b->rho_ref = b->lat.rho_liquid_lat;
+  else
+    b->rho_ref = cells > 0 ? msc_lbm_rho(b, phisum / cells) : b->lat.rho_liquid_lat;
+}
+
+void msc_lbm_sub_phi_update(msc_backend *b) {
+  msc_lbm_phi_update(b);
+}
+
+void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, double *band) {
+  const double fw = 4.0 / b->lat.width_lat;
+  double s = *band;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        if (solid_at(b, msc_lbm_idx(b, x, y, z))) continue;
+        const double p = fmin(fmax(b->phi[msc_lbm_pad(b, x, y, z)], 0.0), 1.0);
+        s += fw * p * (1 - p);
+      }
+  *band = s;
+}
+
+void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, double *added) {
+  msc_velset vp;
+  msc_velset_get(b->lat.phase_lattice, &vp);
+  const double fw = 4.0 / b->lat.width_lat;
+  const size_t n = b->n;
+  double s = *added;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        const size_t c = msc_lbm_idx(b, x, y, z);
+        if (solid_at(b, c)) continue;
+        double *ph = &b->phi[msc_lbm_pad(b, x, y, z)];
+        const double p = fmin(fmax(*ph, 0.0), 1.0);
+        const double target = fmin(fmax(*ph + A * fw * p * (1 - p), 0.0), 1.0);
+        const double d = target - *ph;
+        if (d == 0.0) continue;
+        for (int a = 0; a < vp.q; a++) b->h[b->cur][(size_t)a * n + c] += vp.w[a] * d;
+        *ph = target;
+        s += d;
+      }
+  *added = s;
+}
+
+void msc_lbm_sub_reduce_start(msc_reduction *out) {
+  out->volume_liquid = 0;
+  out->volume_fluid = 0;
+  out->max_speed = 0;
+  out->kinetic_energy = 0;
+  out->phi_min = INFINITY;
+  out->phi_max = -INFINITY;
+  out->finite = true;
+}
+
+void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction *out) {
+  double vol = out->volume_liquid, cells = out->volume_fluid, vmax = out->max_speed, ke = out->kinetic_energy,
+         pmin = out->phi_min, pmax = out->phi_max;
+  bool finite = out->finite;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        const size_t c = msc_lbm_idx(b, x, y, z);
+        if (solid_at(b, c)) continue;
+        double pstar, u[3];
+        msc_lbm_cell_macro(b, c, x, y, z, &pstar, u, NULL);
+        const double ph = b->two_phase ? b->phi[msc_lbm_pad(b, x, y, z)] : 1.0;
+        const double u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+        if (!isfinite(ph) || !isfinite(u2) || !isfinite(pstar)) finite = false;
+        const double rho = b->two_phase ? msc_lbm_rho(b, ph) : b->lat.rho_liquid_lat;
+        vol += ph;
+        cells += 1;
+        ke += 0.5 * rho * u2;
+        vmax = fmax(vmax, sqrt(u2));
+        pmin = fmin(pmin, ph);
+        pmax = fmax(pmax, ph);
+      }
+  out->volume_liquid = vol;
+  out->volume_fluid = cells;
+  out->max_speed = vmax;
+  out->kinetic_energy = ke;
+  out->phi_min = pmin;
+  out->phi_max = pmax;
+  out->finite = finite;
+}
+
+void msc_lbm_sub_forces(msc_backend *b, msc_reduction *out) {
+  msc_lbm_sphere_forces(b, out);
+}
+
+void msc_lbm_sub_keep_links(msc_backend *b, int z_lo, int z_hi) {
+  if (!b->links || !b->link_start) return;
+  const size_t lo = (size_t)z_lo * msc_lbm_sub_plane(b), hi = (size_t)z_hi * msc_lbm_sub_plane(b);
+  size_t w = 0;
+  for (int s = 0; s < b->n_spheres; s++) {
+    const size_t start = b->link_start[s], end = b->link_start[s + 1];
+    b->link_start[s] = w;
+    for (size_t k = start; k < end; k++)
+      if (b->links[k].cell >= lo && b->links[k].cell < hi) b->links[w++] = b->links[k];
+  }
+  b->link_start[b->n_spheres] = w;
+}
