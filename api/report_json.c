@@ -77,6 +77,7 @@ json_t *msc_lattice_params_to_json(const msc_lattice_params *lat) {
   put(o, "lattice", json_string(lattice_word(lat->lattice)), &ok);
   put(o, "phase_lattice", json_string(lattice_word(lat->phase_lattice)), &ok);
   put(o, "collision", json_string(lat->collision == MSC_COLLISION_BGK ? "bgk" : "mrt"), &ok);
+  put(o, "interface_force", json_string(lat->density_link_force ? "link" : "standard"), &ok);
   put(o, "viscosity_interpolation",
       json_string(lat->viscosity_interpolation == MSC_VISC_HARMONIC ? "harmonic" : "linear"), &ok);
   put(o, "force_scale_si", msc_json_number(lat->force_scale_si), &ok);

@@ -21,11 +21,13 @@ void sp_parse_numerics(sp_ctx *c, const json_t *o, msc_scene *s) {
                                      "tau_liquid",
                                      "mobility_lattice",
                                      "density_ratio_lattice",
+                                     "interface_force",
                                      NULL};
   static const char *const lattices[] = {"D3Q19", "D3Q27", NULL};
   static const char *const phase_lattices[] = {"D3Q7", "D3Q15", NULL};
   static const char *const collisions[] = {"mrt", "bgk", NULL};
   static const char *const interps[] = {"linear", "harmonic", NULL};
+  static const char *const interface_forces[] = {"standard", "link", NULL};
   msc_numerics *n = &s->numerics;
   sp_check_keys(c, o, path, keys);
   int has_cpr = sp_number(c, o, path, "cells_per_radius", &n->cells_per_radius);
@@ -42,6 +44,7 @@ void sp_parse_numerics(sp_ctx *c, const json_t *o, msc_scene *s) {
     n->collision = k == 0 ? MSC_COLLISION_MRT : MSC_COLLISION_BGK;
   if (sp_enum(c, o, path, "viscosity_interpolation", interps, &k) == 1)
     n->viscosity_interpolation = k == 0 ? MSC_VISC_LINEAR : MSC_VISC_HARMONIC;
+  if (sp_enum(c, o, path, "interface_force", interface_forces, &k) == 1) n->link_force = k == 1;
   (void)sp_number(c, o, path, "equilibrium_tolerance", &n->equilibrium_tolerance);
   long long steps;
   if (sp_integer(c, o, path, "max_steps_per_stage", 1, 1000000000000LL, &steps) == 1)

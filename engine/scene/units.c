@@ -153,6 +153,7 @@ int msc_units_derive(const msc_scene *scene, msc_lattice_params *lat, msc_stabil
   lat->lattice = nu->lattice;
   lat->phase_lattice = nu->phase_lattice;
   lat->collision = nu->collision;
+  lat->density_link_force = nu->link_force ? 1 : 0;
   lat->viscosity_interpolation = nu->viscosity_interpolation;
   if (scene->n_fluids == 0) return 0; /* dry: DEM alone, no lattice */
 

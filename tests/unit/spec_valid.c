@@ -86,6 +86,7 @@ static void test_defaults(void) {
   CHECK(s.grains[0].material.density == 2650.0, "default material density %g", s.grains[0].material.density);
   CHECK(s.numerics.lattice == MSC_LATTICE_D3Q19 && s.numerics.phase_lattice == MSC_LATTICE_D3Q7, "lattices");
   CHECK(s.numerics.collision == MSC_COLLISION_MRT, "collision");
+  CHECK(!s.numerics.link_force, "interface_force defaults to standard");
   CHECK(s.numerics.interface_width_cells == 5.0, "W %g", s.numerics.interface_width_cells);
   CHECK(s.numerics.equilibrium_tolerance == 1e-4, "tolerance");
   CHECK(s.numerics.max_steps_per_stage == 20000, "max steps %ld", s.numerics.max_steps_per_stage);
@@ -145,6 +146,7 @@ static void test_features(void) {
       "  \"gravity\": [0, 0, -9.81]},"
       " \"numerics\": {\"dx\": 5e-5, \"interface_width_cells\": 5, \"lattice\": \"D3Q27\","
       "  \"phase_lattice\": \"D3Q15\", \"collision\": \"bgk\", \"viscosity_interpolation\": \"harmonic\","
+      "  \"interface_force\": \"link\","
       "  \"equilibrium_tolerance\": 1e-5, \"max_steps_per_stage\": 500, \"surface_tension_lattice\": 0.005,"
       "  \"tau_liquid\": 0.7, \"mobility_lattice\": 0.02, \"density_ratio_lattice\": 100},"
       " \"protocol\": [{\"stage\": \"equilibrate\", \"name\": \"eq\", \"tolerance\": 1e-3, \"max_steps\": "
@@ -182,6 +184,7 @@ static void test_features(void) {
   CHECK(s.numerics.viscosity_interpolation == MSC_VISC_HARMONIC && s.numerics.tau_liquid == 0.7,
         "numerics 2");
   CHECK(s.numerics.density_ratio_lattice == 100, "density ratio");
+  CHECK(s.numerics.link_force, "interface_force link");
   REQUIRE_VOID(s.n_stages == 10);
   CHECK(strcmp(s.stages[0].name, "eq") == 0 && s.stages[0].max_steps == 100, "stage 0");
   CHECK(s.stages[1].kind == MSC_STAGE_RUN && s.stages[1].duration == 1e-3, "run");

@@ -109,6 +109,7 @@ typedef struct msc_numerics {
   msc_lattice_kind phase_lattice; /* D3Q7 (default) or D3Q15 */
   msc_collision_kind collision;   /* MRT default */
   msc_viscosity_interp viscosity_interpolation;
+  bool link_force; /* "interface_force": "link": F_link instead of F_p + F_mu (docs/model.md 3.1); off */
   double equilibrium_tolerance; /* relative change per check window for 'equilibrate'; default 1e-4 */
   long max_steps_per_stage;     /* default 20000 */
   /* lattice-unit choices of capillary scaling (docs/model.md, units); defaults in msc_scene_init */
