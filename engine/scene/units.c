@@ -315,8 +315,7 @@ int msc_units_derive(const msc_scene *scene, msc_lattice_params *lat, msc_stabil
     }
     if (isfinite(v_min)) {
       snprintf(note, sizeof note,
-               "%s: volume / W^3 (cells) of the smallest bridge or droplet; below 0.8 no liquid core "
-               "survives: raise cells_per_radius",
+               "%s: V / W^3 of the smallest liquid body; below 0.8 no liquid core survives",
                where);
       /* reported, not yet enforced: the api examples triplet-cycle/merge (0.38, 0.19) and the server's test
        * spec tests/server/specs/tiny.json (0.35) fall below; docs/stability.md, Owed 3 */

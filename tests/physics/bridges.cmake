@@ -32,7 +32,7 @@ add_executable(yl_oracle ${CMAKE_SOURCE_DIR}/bench/yl_oracle.c ${CMAKE_CURRENT_L
                          ${CMAKE_SOURCE_DIR}/engine/scene/error.c)
 target_include_directories(yl_oracle PRIVATE ${CMAKE_CURRENT_LIST_DIR}/oracle ${CMAKE_SOURCE_DIR}/engine/include)
 target_link_libraries(yl_oracle PRIVATE m)
-# At 12 cells per radius (the full doublet, 58 x 30 x 30 cells, ~9000 steps: 160 s on 2 idle cores, 27 min at
+# At 12 cells per radius (the full doublet, 58 x 30 x 30 cells, 8250-9250 steps: 208 s at load 5, 27 min at
 # load 12): force within 10 % (measured -3.8 % here; -8.8 % for the octant at 12 in the sweep), split 20 % of
 # |F| (measured -16.8 / +13.1 %), suction 50 % (measured -43 %: at 12 cells per radius the bridge's neck is
 # about W wide and the suction is 41-43 % low on both paths; this bound only catches a wrong sign or scale, the

@@ -10,11 +10,11 @@
  * booking of covered ones, docs/model.md 5.3). Lattice units; rho_l / rho_g = 1000, W = 4, sigma = 0.01.
  * Rupture: the first step at which no cell of the mid-plane layer holds phi > 1/2.
  *
- * Checks and tolerances: s_c within 10 % of Lian (the brief's tolerance: the criterion itself is a fit within a
- * few %, and the diffuse interface (W = 4 cells against a neck of ~4 cells at rupture) moves the pinch-off by
- * a fraction of a cell, ~5 % of s_c ~ 7 cells); the attractive force falls from the start to 2/3 of the way to
- * rupture (smoothed over 200 steps, so the capillary waves of the moving contact lines do not count); the
- * liquid volume stays within 1e-10 (covered-cell booking). Ca = mu v / sigma = 0.01 keeps the rupture
+ * Checks and tolerances: s_c within 10 % of Lian (the brief's tolerance: the criterion itself is a fit within
+ * a few %, and the diffuse interface (W = 4 cells against a neck of ~4 cells at rupture) moves the pinch-off
+ * by a fraction of a cell, ~5 % of s_c ~ 7 cells); the attractive force falls from the start to 2/3 of the
+ * way to rupture (smoothed over 200 steps, so the capillary waves of the moving contact lines do not count);
+ * the liquid volume stays within 1e-10 (covered-cell booking). Ca = mu v / sigma = 0.01 keeps the rupture
  * quasi-static. */
 #include <stdbool.h>
 
@@ -139,8 +139,8 @@ int main(int argc, char **argv) {
     used++;
     if (f_hist[k] > f_hist[k - 1]) falls = 0;
   }
-  printf("force windows up to 2/3 of the rupture gap: %d, monotone decrease %s (first %.4e, last %.4e)\n", used,
-         falls ? "yes" : "no", f_first, n_hist ? f_hist[n_hist - 1] : NAN);
+  printf("force windows up to 2/3 of the rupture gap: %d, monotone decrease %s (first %.4e, last %.4e)\n",
+         used, falls ? "yes" : "no", f_first, n_hist ? f_hist[n_hist - 1] : NAN);
   CHECK(used >= 3 && falls, "the smoothed force does not fall monotonically with the gap");
   CHECK(vol_err < 1e-10, "liquid volume changed by %.3g while the grain moved", vol_err);
   free(phi);

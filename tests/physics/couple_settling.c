@@ -130,13 +130,15 @@ int main(int argc, char **argv) {
     }
   }
   const double wall = lbm_test_now() - t0;
-  const double U = sum_U / n_avg, uf = sum_uf / n_avg, Fz = sum_F / n_avg, Fcz = sum_Fc / n_avg, Urel = uf - U;
+  const double U = sum_U / n_avg, uf = sum_uf / n_avg, Fz = sum_F / n_avg, Fcz = sum_Fc / n_avg,
+               Urel = uf - U;
   const double p_rate = (p_last - p_first) / (double)(it_last - it_first);
   const double drag_pred = 6 * M_PI * mu * R * Urel / K;
   const double zdrop = z0 - msc_dem_positions(d)[2];
-  printf("averaged over the last third (%ld samples): U %.6g, fluid mean %.4g, U_rel %.6g cells/step (Re %.4f), "
-         "coupling force %.6g, reported force %.6g, drive %.6g; net momentum drift %.3g per step\n",
-         n_avg, U, uf, Urel, 2 * R * Urel / nu, Fcz, Fz, F_drive, p_rate);
+  printf(
+      "averaged over the last third (%ld samples): U %.6g, fluid mean %.4g, U_rel %.6g cells/step (Re %.4f), "
+      "coupling force %.6g, reported force %.6g, drive %.6g; net momentum drift %.3g per step\n",
+      n_avg, U, uf, Urel, 2 * R * Urel / nu, Fcz, Fz, F_drive, p_rate);
   printf("settled %.3f cells; lateral drift %.2e cells; %ld steps in %.1f s (%.2f MLUPS)\n", zdrop, max_lat,
          steps, wall, (double)steps * (double)n / wall * 1e-6);
   if (reported) {
@@ -149,7 +151,8 @@ int main(int argc, char **argv) {
     CHECK(max_lat < 0.01 * zdrop, "lateral drift %.3g cells for %.3g cells settled", max_lat, zdrop);
     /* the coupling neither creates nor destroys momentum beyond 1 % of the force it exchanges (covered and
      * uncovered cells are the remaining source) */
-    CHECK(fabs(p_rate) < 0.01 * F_drive, "net momentum drifts by %.3g per step (drive %.3g)", p_rate, F_drive);
+    CHECK(fabs(p_rate) < 0.01 * F_drive, "net momentum drifts by %.3g per step (drive %.3g)", p_rate,
+          F_drive);
   }
   free(u);
   free(solid);

@@ -4,8 +4,8 @@
 # queued jobs stay queued across restarts; SIGTERM checkpoints the running job and exits within the bound,
 # and the job resumes on the next start.
 source "$(dirname "$0")/lib.sh"
-N=51 # medium_drop: 1000 steps, a record every 20
-D=(--data-dir "$WORK/data" --checkpoint-every 0.3)
+N=51 # medium_drop: 8000 steps, a record every 160 (long enough to checkpoint, every 0.1 s, before it ends)
+D=(--data-dir "$WORK/data" --checkpoint-every 0.1)
 
 series_ok() { # series_ok ID: the API series is exactly 0..N-1
   req GET "/v1/jobs/$1/series"
@@ -57,7 +57,7 @@ check "$(is "$DRC" 0)" "clean exit of the idle daemon"
 
 # restart with a worker: the job resumes and completes with a complete series
 start_daemon d3 "${D[@]}" --cpu-workers 1
-wait_state "$M1" succeeded 120
+wait_state "$M1" succeeded 400
 check "$(grep -q "job=$M1: resuming" "$WORK/d3.log" && echo ok)" "the job resumed from its checkpoint"
 check "$(is "$(series_ok "$M1")" ok)" "API series 0..$((N - 1)) after kill -9 ($(series_ok "$M1"))"
 check "$(is "$(file_ok "$M1")" ok)" "series.ndjson 0..$((N - 1)) ($(file_ok "$M1"))"
@@ -80,7 +80,7 @@ check "$(is "$(jget 'J["state"]' "$WORK/data/jobs/$M3/state.json")" queued)" "SI
 check "$(is "$(jget 'J["internal"]["resume"]' "$WORK/data/jobs/$M3/state.json")" True)" "SIGTERM: resume flag"
 check "$(grep -q "job=$M3: checkpointed and stopped" "$WORK/d3.log" && echo ok)" "SIGTERM: job checkpointed"
 start_daemon d4 "${D[@]}" --cpu-workers 1
-wait_state "$M3" succeeded 120
+wait_state "$M3" succeeded 400
 check "$(is "$(series_ok "$M3")" ok)" "series complete after SIGTERM + restart ($(series_ok "$M3"))"
 check "$(is "$(file_ok "$M3")" ok)" "series.ndjson complete after SIGTERM + restart"
 check "$(is "$(h5_ok "$M3")" ok)" "HDF5 complete after SIGTERM + restart"
