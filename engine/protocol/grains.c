@@ -42,11 +42,7 @@ int msc_dem_advance_dry(msc_run_ctx *c, long n, msc_error *err) {
  * books covered ones (docs/model.md, "Moving solids"). */
 int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
   msc_reduction red;
-  memset(&red, 0, sizeof red);
-  red.force = c->force_lat;
-  red.force_pressure = c->force_p_lat;
-  red.force_viscous = c->force_v_lat;
-  red.torque = c->torque_lat;
+  msc_run_reduction_init(c, &red);
   /* the DEM takes the momentum the fluid hands over (backend.h, force_coupling: exact action-reaction, so a
    * settling grain reaches the Stokes velocity); a backend that does not fill it leaves the NAN marks and the
    * reported force is used instead */

@@ -15,15 +15,19 @@ static double max_abs3(const double *v, int n) {
   return m;
 }
 
+void msc_run_reduction_init(msc_run_ctx *c, msc_reduction *red) {
+  memset(red, 0, sizeof *red);
+  red->force = c->force_lat;
+  red->force_pressure = c->force_p_lat;
+  red->force_viscous = c->force_v_lat;
+  red->torque = c->torque_lat;
+}
+
 static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   const msc_lattice_params *lat = &c->lat;
   msc_obs *o = &c->obs;
   msc_reduction red;
-  memset(&red, 0, sizeof red);
-  red.force = c->force_lat;
-  red.force_pressure = c->force_p_lat;
-  red.force_viscous = c->force_v_lat;
-  red.torque = c->torque_lat;
+  msc_run_reduction_init(c, &red);
   if (c->ops->reduce(c->backend, &red, err)) return -1;
   o->finite = red.finite;
   o->phi_min = red.phi_min;

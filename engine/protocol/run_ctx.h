@@ -98,6 +98,8 @@ typedef struct msc_run_ctx {
 } msc_run_ctx;
 
 /* observe.c */
+/* A reduction request that fills the context's lattice-unit force, pressure, viscous and torque arrays. */
+void msc_run_reduction_init(msc_run_ctx *c, msc_reduction *red);
 int msc_run_observe(msc_run_ctx *c, msc_error *err);
 int msc_run_emit_record(msc_run_ctx *c, msc_error *err);
 int msc_run_emit_stage(msc_run_ctx *c, const char *name, msc_error *err);
