@@ -42,8 +42,8 @@ typedef struct msc_lattice_params {
   /* added by issue 3: a uniform force density (lattice units) on every fluid cell, e.g. a pressure-gradient
    * drive for channel flows; 0 from msc_units_derive (gravity goes through gravity_lat) */
   double body_force_lat[3];
-  /* density-gradient forces of two fluids (docs/model.md 3.1): 0 = F_p + F_mu (the default, also the CUDA
-   * backend's), 1 = the conservative link force F_link (CPU backend only; 0 from msc_units_derive) */
+  /* density-gradient forces of two fluids (docs/model.md 3.1), from numerics.interface_force: 0 = F_p + F_mu
+   * ("standard", the default), 1 = the conservative link force F_link ("link"); both backends */
   int density_link_force;
 } msc_lattice_params;
 
