@@ -5,8 +5,11 @@ set -euo pipefail
 pkgs=(build-essential cmake pkg-config git clang-format
       libhdf5-dev hdf5-tools libmicrohttpd-dev libjansson-dev libcurl4-openssl-dev curl
       libopenmpi-dev openmpi-bin
+      slurmctld slurmd slurm-client
       python3 python3-h5py python3-numpy python3-matplotlib
       chromium)
+# Slurm: tests/mpi/slurm_daemon.sh starts a private single-node cluster of its own (auth/none, so munge,
+# pulled in as a dependency, is not used); the packaged services stay down without /etc/slurm/slurm.conf.
 # Node.js and npm drive the browser tests; machines may already have them from another source (nodesource's
 # nodejs bundles npm and conflicts with Debian's npm package), so only install what is absent.
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)

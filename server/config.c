@@ -76,6 +76,13 @@ static const opt OPTIONS[] = {
     {"port-file", S(port_file), "FILE", "write the bound port number here once listening"},
     {"allow-remote-unauthenticated", B(allow_remote_unauthenticated), "BOOL",
      "permit a non-loopback --listen without --tokens (default false; dangerous)"},
+    {"slurm-partition", S(slurm_partition), "NAME",
+     "submit jobs with \"ranks\" > 1 to this Slurm partition with sbatch (default empty: mpirun here)"},
+    {"slurm-args", S(slurm_args), "ARGS",
+     "extra sbatch flags, split on spaces (e.g. '--time=120 --account=x')"},
+    {"slurm-bin", S(slurm_bin), "DIR", "folder of sbatch, squeue, sacct and scancel (default: from PATH)"},
+    {"slurm-poll", D(slurm_poll_s, 0.1, 3600), "S",
+     "seconds between squeue polls of a Slurm job (default 2)"},
 };
 #define N_OPTIONS (sizeof OPTIONS / sizeof OPTIONS[0])
 
@@ -101,6 +108,7 @@ void msd_config_defaults(msd_config *c) {
   c->max_wait_s = 60;
   c->quota_jobs = 20;
   c->memory_reserve_mb = 512;
+  c->slurm_poll_s = 2;
 }
 
 static const opt *find_opt(const char *name, size_t len) {

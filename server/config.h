@@ -36,6 +36,11 @@ typedef struct msd_config {
   long memory_reserve_mb; /* host memory kept free when admitting CPU jobs */
   char port_file[MSD_PATH];
   bool allow_remote_unauthenticated;
+  /* Slurm (server/slurm_job.c): jobs with "ranks" > 1 go to this partition; "" = mpirun here */
+  char slurm_partition[128];
+  char slurm_args[1024];    /* extra sbatch flags, split on spaces */
+  char slurm_bin[MSD_PATH]; /* folder of sbatch, squeue, sacct, scancel; "" = PATH */
+  double slurm_poll_s;      /* seconds between squeue polls of a job */
 } msd_config;
 
 void msd_config_defaults(msd_config *c);

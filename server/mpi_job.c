@@ -14,12 +14,11 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "slurm_job.h"
 #include "util.h"
 
-#define MSD_MPI_MAX_ARGS 64
-
 /* meniscus-mpi next to this executable (the build and install put them in one folder) */
-static void tool_path(char *out, size_t n) {
+void msd_mpi_tool_path(char *out, size_t n) {
   const char *env = getenv("MENISCUS_MPI_TOOL");
   if (env && *env) {
     msd_strlcpy(out, env, n);
@@ -114,8 +113,8 @@ static int handle_line(msd_ctx *ctx, msd_job *job, const msc_run_callbacks *cb, 
 }
 
 /* Reads the complete lines added to fd since the last call; a partial last line waits in buf. */
-static int drain(int fd, char *buf, size_t cap, size_t *used, msd_ctx *ctx, msd_job *job,
-                 const msc_run_callbacks *cb, msc_run_status *status, char *msg, size_t msg_len) {
+int msd_mpi_drain(int fd, char *buf, size_t cap, size_t *used, msd_ctx *ctx, msd_job *job,
+                  const msc_run_callbacks *cb, msc_run_status *status, char *msg, size_t msg_len) {
   int ended = 0;
   for (;;) {
     if (*used + 1 >= cap) *used = 0; /* a line longer than the buffer is not ours: drop it */
@@ -135,8 +134,39 @@ static int drain(int fd, char *buf, size_t cap, size_t *used, msd_ctx *ctx, msd_
   return ended;
 }
 
+int msd_mpi_argv(int ranks, const char *tool, const char *spec, const char *result, const char *events,
+                 char *np, size_t np_len, char *extra, size_t extra_len, char **argv, int max_args) {
+  /* argv: mpirun -np N [MENISCUS_MPIRUN_ARGS] meniscus-mpi spec -o result --events events --quiet */
+  const char *mpirun = getenv("MENISCUS_MPIRUN");
+  if (!mpirun || !*mpirun) mpirun = "mpirun";
+  extra[0] = '\0';
+  const char *env_args = getenv("MENISCUS_MPIRUN_ARGS");
+  if (env_args) msd_strlcpy(extra, env_args, extra_len);
+  snprintf(np, np_len, "%d", ranks);
+  int argc = 0;
+  argv[argc++] = (char *)mpirun;
+  argv[argc++] = "-np";
+  argv[argc++] = np;
+  char *save = NULL;
+  for (char *t = strtok_r(extra, " ", &save); t && argc < max_args - 10; t = strtok_r(NULL, " ", &save))
+    argv[argc++] = t;
+  argv[argc++] = (char *)tool;
+  argv[argc++] = (char *)spec;
+  argv[argc++] = "-o";
+  argv[argc++] = (char *)result;
+  argv[argc++] = "--events";
+  argv[argc++] = (char *)events;
+  argv[argc++] = "--quiet";
+  argv[argc] = NULL;
+  return argc;
+}
+
 int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *cb, msc_run_status *status,
                 char *msg, size_t msg_len) {
+  /* with a Slurm partition configured the same command runs in a batch job (slurm_job.c); a job that an
+   * earlier daemon gave to Slurm is followed there again */
+  if (ctx->cfg.slurm_partition[0] || (job->resume && msd_slurm_has_job(job)))
+    return msd_slurm_run(ctx, job, ranks, cb, status, msg, msg_len);
   *status = MSC_RUN_FAILED;
   msg[0] = '\0';
   char spec[MSD_PATH], result[MSD_PATH], events[MSD_PATH], log[MSD_PATH], pidfile[MSD_PATH], tool[MSD_PATH];
@@ -145,39 +175,18 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
   msd_job_path(job, "events.ndjson", events, sizeof events);
   msd_job_path(job, "mpi.log", log, sizeof log);
   msd_job_path(job, "mpirun.pid", pidfile, sizeof pidfile);
-  tool_path(tool, sizeof tool);
+  msd_mpi_tool_path(tool, sizeof tool);
   unlink(events);
   int efd = open(events, O_RDONLY | O_CREAT | O_CLOEXEC, 0644);
   if (efd < 0) {
     snprintf(msg, msg_len, "cannot create %s: %s", events, strerror(errno));
     return -1;
   }
-  /* argv: mpirun -np N [MENISCUS_MPIRUN_ARGS] meniscus-mpi spec -o result --events events --quiet */
-  const char *mpirun = getenv("MENISCUS_MPIRUN");
-  if (!mpirun || !*mpirun) mpirun = "mpirun";
-  char extra[1024] = "";
-  const char *env_args = getenv("MENISCUS_MPIRUN_ARGS");
-  if (env_args) msd_strlcpy(extra, env_args, sizeof extra);
-  char np[16];
-  snprintf(np, sizeof np, "%d", ranks);
+  char np[16], extra[1024];
   char *argv[MSD_MPI_MAX_ARGS];
-  int argc = 0;
-  argv[argc++] = (char *)mpirun;
-  argv[argc++] = "-np";
-  argv[argc++] = np;
-  char *save = NULL;
-  for (char *t = strtok_r(extra, " ", &save); t && argc < MSD_MPI_MAX_ARGS - 10;
-       t = strtok_r(NULL, " ", &save))
-    argv[argc++] = t;
-  argv[argc++] = tool;
-  argv[argc++] = spec;
-  argv[argc++] = "-o";
-  argv[argc++] = result;
-  argv[argc++] = "--events";
-  argv[argc++] = events;
-  argv[argc++] = "--quiet";
-  argv[argc] = NULL;
-  msd_job_log(ctx, job, "starting %s -np %d %s (%s)", mpirun, ranks, tool, env_args ? env_args : "");
+  msd_mpi_argv(ranks, tool, spec, result, events, np, sizeof np, extra, sizeof extra, argv, MSD_MPI_MAX_ARGS);
+  const char *env_args = getenv("MENISCUS_MPIRUN_ARGS");
+  msd_job_log(ctx, job, "starting %s -np %d %s (%s)", argv[0], ranks, tool, env_args ? env_args : "");
   pid_t pid = fork();
   if (pid < 0) {
     close(efd);
@@ -214,7 +223,7 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
   int ended = 0, wstatus = 0;
   bool signalled = false;
   for (;;) {
-    ended |= drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
+    ended |= msd_mpi_drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
     if (!signalled && (atomic_load(&job->cancel_now) || atomic_load(&ctx->stopping))) {
       kill(pid, SIGTERM);
       signalled = true;
@@ -225,7 +234,7 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
     struct timespec ts = {0, 100 * 1000 * 1000};
     nanosleep(&ts, NULL);
   }
-  ended |= drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
+  ended |= msd_mpi_drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
   close(efd);
   unlink(pidfile);
   if (!ended) {

@@ -12,8 +12,22 @@
  * the ranks; they stop at the same step. Returns 0 when the launch and the watch worked (*status says how the
  * run ended, msg why), -1 with msg when mpirun could not be started.
  * Environment: MENISCUS_MPIRUN (default "mpirun"), MENISCUS_MPIRUN_ARGS (extra flags, split on spaces, e.g.
- * "--oversubscribe --allow-run-as-root"), MENISCUS_MPI_TOOL (default: meniscus-mpi next to meniscusd). */
+ * "--oversubscribe --allow-run-as-root"), MENISCUS_MPI_TOOL (default: meniscus-mpi next to meniscusd).
+ * With --slurm-partition set, the command runs in a Slurm batch job instead (slurm_job.h). */
 int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *cb, msc_run_status *status,
                 char *msg, size_t msg_len);
+
+/* Shared with slurm_job.c (which runs the same command in a batch job and tails the same events file). */
+#define MSD_MPI_MAX_ARGS 64
+/* meniscus-mpi's path: MENISCUS_MPI_TOOL, else next to meniscusd */
+void msd_mpi_tool_path(char *out, size_t n);
+/* Fills argv (NULL-terminated, at most max_args entries) with the mpirun command above; its strings point
+ * into the arguments, np and extra (a copy of MENISCUS_MPIRUN_ARGS split in place). Returns argc. */
+int msd_mpi_argv(int ranks, const char *tool, const char *spec, const char *result, const char *events,
+                 char *np, size_t np_len, char *extra, size_t extra_len, char **argv, int max_args);
+/* Handles the complete events lines added to fd since the last call (a partial last line waits in buf,
+ * *used bytes of cap); returns 1 once the "end" line was seen (status and msg set from it). */
+int msd_mpi_drain(int fd, char *buf, size_t cap, size_t *used, msd_ctx *ctx, msd_job *job,
+                  const msc_run_callbacks *cb, msc_run_status *status, char *msg, size_t msg_len);
 
 #endif

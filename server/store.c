@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "daemon.h"
+#include "slurm_job.h"
 #include "util.h"
 
 void msd_job_path(const msd_job *job, const char *file, char *out, size_t n) {
@@ -231,7 +232,8 @@ static msd_job *load_job(msd_ctx *ctx, const char *id) {
   }
   if (msd_store_load_series(ctx, job) != 0)
     msd_log(ctx, id, "cannot read series.ndjson: %s", strerror(errno));
-  if (!msd_state_finished(job->state) && job->cancel_requested) {
+  const bool in_slurm = msd_slurm_has_job(job);
+  if (!msd_state_finished(job->state) && job->cancel_requested && !in_slurm) {
     /* cancelled while the daemon went down: honour it rather than resume */
     char msg[128];
     snprintf(msg, sizeof msg, "cancelled by %s", job->cancelled_by[0] ? job->cancelled_by : "the daemon");
@@ -242,6 +244,9 @@ static msd_job *load_job(msd_ctx *ctx, const char *id) {
     msd_job_log(ctx, job, "%s (while the daemon was stopped)", msg);
     msd_job_persist(ctx, job);
   } else if (job->state == MSD_RUNNING) {
+    /* a job that lives in Slurm keeps running there while the daemon is down: a cancel saved before the
+     * worker could run scancel is carried out by the follower the worker starts again (slurm_job.c) */
+    if (in_slurm && job->cancel_requested) atomic_store(&job->cancel_now, true);
     job->state = MSD_QUEUED;
     job->resume = true;
     msd_job_log(ctx, job,

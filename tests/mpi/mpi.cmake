@@ -65,8 +65,12 @@ if(TARGET meniscus_mpi)
                    --rel 1e-10 --sums fields grains series stages clusters stress)
   # meniscusd runs a "ranks": 2 job through mpirun end to end, and cancels one (server/mpi_job.c)
   add_test(NAME mpi_daemon_ranks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_ranks.sh)
+  # the same through sbatch on a private single-node Slurm (server/slurm_job.c): results equal to the mpirun
+  # path, RUNNING in squeue, found again after a daemon SIGTERM and SIGKILL, scancel on cancel, a job Slurm
+  # forgot ends failed; skipped (77) without Debian's slurmctld/slurmd/slurm-client or root
+  add_test(NAME mpi_slurm_daemon COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/slurm_daemon.sh)
   set_tests_properties(mpi_ranks_laplace_drop mpi_ranks_doublet mpi_ranks_wet_assembly mpi_ranks_moving_grain
-                       mpi_daemon_ranks
+                       mpi_daemon_ranks mpi_slurm_daemon
                        PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
 endif()
