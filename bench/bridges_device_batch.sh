@@ -3,6 +3,7 @@
 # Usage: bench/bridges_device_batch.sh JOBFILE TIME_LIMIT_S
 # JOBFILE lines: "doublet R GAP THETA VSTAR MAX_STEPS THREADS" or
 #                "triplet R GAP THETA V0 VMAX VMIN INC_UP INC_DOWN MAX_STEPS THREADS"
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -u
 JOBS=$1
 LIMIT=${2:-540}

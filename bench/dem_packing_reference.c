@@ -18,6 +18,14 @@ static double now(void) {
 }
 
 int main(int argc, char **argv) {
+  if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+    printf(
+        "usage: dem_packing_reference [stress_pa | p<porosity>] [count] [seed]\n"
+        "Packs the reference sample (default 3750 grains, diameters 80-108 um, confining stress 1e4 Pa) and\n"
+        "seeds bridges at contacts closer than 0, 2, 5 and 10 um; prints times, porosity, stresses, "
+        "counts.\n");
+    return 0;
+  }
   msc_scene s;
   memset(&s, 0, sizeof s);
   for (int a = 0; a < 3; a++) {

@@ -3,6 +3,7 @@
 # bench/RESULTS.md (append only) with date, machine and commit; PNG of the sweep via /usr/bin/python3.
 # Usage: bench/lbm_bench.sh [build-dir] [seconds-per-throughput-case]
 # LBM_BENCH_SWEEP=0 skips the error-vs-time sweep (minutes) and records the throughput tables only.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 build="${1:-$here/../build-lbm}"

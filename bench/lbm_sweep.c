@@ -94,6 +94,13 @@ static double sessile(double Rh, long steps, double *secs) {
 }
 
 int main(int argc, char **argv) {
+  if (argc > 1 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+    printf(
+        "usage: lbm_sweep [out.csv]\n"
+        "Error against run time of the Laplace drop and the quasi-2-D sessile drop over resolutions (CPU\n"
+        "backend, density ratio 1000); prints a markdown table, and the rows as CSV to out.csv if given.\n");
+    return 0;
+  }
   FILE *csv = argc > 1 ? fopen(argv[1], "w") : NULL;
   if (csv) fprintf(csv, "case,resolution,steps,seconds,error\n");
   printf("| case | resolution (cells) | steps | wall s | error |\n|---|---|---|---|---|\n");

@@ -4,12 +4,13 @@
 # and force drift over the run stage; the others are higher-resolution versions of CI cases.
 #   bench/stability_long.sh [BUILD_DIR] [CASE...]      (default build; all cases)
 # Prints one block per case and a summary; the JSON lines land in $OUT_JSON (default stability_long.jsonl).
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 shift || true
 cases=("$@")
-[ ${#cases[@]} -gt 0 ] || cases=($(ls "$here/stability_long"))
+[ ${#cases[@]} -gt 0 ] || cases=($(cd "$here/stability_long" && ls -d */ | tr -d /)) # folders; link_cost.py is a tool
 summary=${OUT_JSON:-stability_long.jsonl}
 fails=0
 for c in "${cases[@]}"; do

@@ -5,10 +5,19 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "young_laplace.h"
 
 int main(int argc, char **argv) {
+  if (argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+    printf(
+        "usage: %s R GAP THETA_DEG VOLUME SIGMA   (SI)\n"
+        "The exact pendular bridge between two equal spheres (Young-Laplace, tests/physics/oracle): prints\n"
+        "its force, the pressure and tension parts, the suction and the half-filling angle as JSON.\n",
+        argv[0]);
+    return 0;
+  }
   if (argc != 6) {
     fprintf(stderr, "usage: %s R GAP THETA_DEG VOLUME SIGMA\n", argv[0]);
     return 2;
