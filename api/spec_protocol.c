@@ -22,6 +22,7 @@ void sp_parse_numerics(sp_ctx *c, const json_t *o, msc_scene *s) {
                                      "mobility_lattice",
                                      "density_ratio_lattice",
                                      "interface_force",
+                                     "runaway_speed_lat",
                                      NULL};
   static const char *const lattices[] = {"D3Q19", "D3Q27", NULL};
   static const char *const phase_lattices[] = {"D3Q7", "D3Q15", NULL};
@@ -53,6 +54,7 @@ void sp_parse_numerics(sp_ctx *c, const json_t *o, msc_scene *s) {
   (void)sp_number(c, o, path, "tau_liquid", &n->tau_liquid);
   (void)sp_number(c, o, path, "mobility_lattice", &n->mobility_lattice);
   (void)sp_number(c, o, path, "density_ratio_lattice", &n->density_ratio_lattice);
+  (void)sp_number(c, o, path, "runaway_speed_lat", &n->runaway_speed_lat);
 }
 
 /* Stage keywords in msc_stage_kind order. */

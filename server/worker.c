@@ -92,6 +92,11 @@ static json_t *record_json(const msc_record *r) {
 
 static void on_record(void *user, const msc_record *rec) {
   run_state *rs = user;
+  /* the record of a window that stopped the run (divergence) comes without a progress report: the job's
+   * step follows the records too, so the error names the step the run stopped at */
+  pthread_mutex_lock(&rs->job->mu);
+  if (rec->step > rs->job->step) rs->job->step = rec->step;
+  pthread_mutex_unlock(&rs->job->mu);
   json_t *o = record_json(rec);
   if (!o || msd_job_add_record(rs->ctx, rs->job, rec->seq, o) != 0)
     msd_log(rs->ctx, rs->job->id, "out of memory storing record %ld", rec->seq);

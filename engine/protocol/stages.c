@@ -9,7 +9,6 @@
 #include "protocol/run_ctx.h"
 
 /* Runaway guards (docs/stability.md): beyond these the lattice solution is meaningless. */
-#define MSC_MAX_SPEED_LAT 0.35 /* cells/step: Mach ~0.6 on D3Q19 */
 #define MSC_PHI_LOW (-0.1)
 #define MSC_PHI_HIGH 1.1
 /* Equilibrium (docs/protocol.md): the residual is a relative change per MSC_RESIDUAL_REF_STEPS steps (the
@@ -126,11 +125,12 @@ static int check_divergence(msc_run_ctx *c, msc_run_status *status, msc_error *e
   }
   if (c->plan.lattice) {
     const double speed_lat = o->max_velocity / c->lat.velocity_scale_si;
-    if (speed_lat > MSC_MAX_SPEED_LAT) {
+    const double limit_lat = c->scene.numerics.runaway_speed_lat; /* default 0.35: Mach ~0.6 */
+    if (speed_lat > limit_lat) {
       *status = MSC_RUN_DIVERGED;
       return msc_error_set(err, "",
                            "diverged at step %ld: max velocity %.3g cells/step exceeds %.3g (runaway)",
-                           c->cur.step, speed_lat, MSC_MAX_SPEED_LAT);
+                           c->cur.step, speed_lat, limit_lat);
     }
     if (c->plan.phase_field && (o->phi_min < MSC_PHI_LOW || o->phi_max > MSC_PHI_HIGH)) {
       *status = MSC_RUN_DIVERGED;

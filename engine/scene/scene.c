@@ -55,6 +55,7 @@ void msc_scene_init(msc_scene *scene) {
   nu->viscosity_interpolation = MSC_VISC_LINEAR;
   nu->equilibrium_tolerance = 1.0e-4;
   nu->max_steps_per_stage = 20000;
+  nu->runaway_speed_lat = 0.35; /* cells/step: Mach ~0.6 on D3Q19, far above the stability report's 0.173 */
   nu->surface_tension_lattice = 0.01;
   nu->tau_liquid = 0.8;
   nu->mobility_lattice = 0.05;

@@ -424,6 +424,9 @@ static int validate_numerics(const msc_scene *s, msc_error *err) {
     return msc_error_set(err, "/numerics/collision", "must be mrt or bgk");
   if (n->viscosity_interpolation != MSC_VISC_LINEAR && n->viscosity_interpolation != MSC_VISC_HARMONIC)
     return msc_error_set(err, "/numerics/viscosity_interpolation", "must be linear or harmonic");
+  if (!(n->runaway_speed_lat > 0.0 && n->runaway_speed_lat <= 1.0)) /* NaN fails too */
+    return msc_error_set(err, "/numerics/runaway_speed_lat", "must be in (0, 1] cells/step (got %g)",
+                         n->runaway_speed_lat);
   if (!isfinite(n->equilibrium_tolerance) || n->equilibrium_tolerance <= 0.0 ||
       n->equilibrium_tolerance >= 1.0)
     return msc_error_set(err, "/numerics/equilibrium_tolerance", "must be in (0, 1) (got %g)",

@@ -16,3 +16,5 @@ msc_script_test(NAME server_config LABELS server TIMEOUT 60
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/config_cli.sh)
 msc_script_test(NAME server_queue LABELS server TIMEOUT 180
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/queue_fairness.sh)
+msc_script_test(NAME server_divergence_guard LABELS "server;stability" TIMEOUT 120
+                COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/divergence_guard.sh)

@@ -110,8 +110,9 @@ typedef struct msc_numerics {
   msc_collision_kind collision;   /* MRT default */
   msc_viscosity_interp viscosity_interpolation;
   bool link_force; /* "interface_force": "link": F_link instead of F_p + F_mu (docs/model.md 3.1); off */
-  double equilibrium_tolerance; /* relative change per check window for 'equilibrate'; default 1e-4 */
+  double equilibrium_tolerance; /* residual (relative change per 200 steps) that ends 'equilibrate'; 1e-4 */
   long max_steps_per_stage;     /* default 20000 */
+  double runaway_speed_lat;     /* divergence guard: a speed above this (cells/step) stops the run; 0.35 */
   /* lattice-unit choices of capillary scaling (docs/model.md, units); defaults in msc_scene_init */
   double surface_tension_lattice; /* sigma_lat, default 0.01 */
   double tau_liquid;              /* relaxation time of the liquid, default 0.8 */
