@@ -82,7 +82,7 @@ enum {
   MSC_N_STRESS = 3,
   MSC_N_STAGE_COLS = 7,
   MSC_N_STAGE_SCALARS = 9,
-  MSC_N_STAGE_FORCES = 3,
+  MSC_N_STAGE_FORCES = 4, /* force, its suction and tension parts, torque */
   MSC_N_CLUSTER_REC = 2,  /* /clusters/{first,count}: one row per record */
   MSC_N_CLUSTER_COLS = 8, /* /clusters/{record,kind,id,volume,n_grains,grains_first,spans,touches_boundary} */
 };

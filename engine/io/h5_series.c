@@ -66,7 +66,8 @@ static const char *const stress_desc[MSC_N_STRESS] = {
     "contact (DEM) part of the stress tensor",
     "capillary part of the stress tensor",
 };
-static const char *const stage_force_names[MSC_N_STAGE_FORCES] = {"force", "force_suction", "force_tension"};
+static const char *const stage_force_names[MSC_N_STAGE_FORCES] = {"force", "force_suction", "force_tension",
+                                                                   "torque"};
 const char *const msc_regime_names_h5[5] = {"dry", "pendular", "funicular", "capillary", "saturated"};
 
 static hid_t col_ftype(msc_col_type t) {
@@ -301,7 +302,7 @@ int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *m, msc_error *err
     hsize_t rest[2] = {(hsize_t)n, 3};
     for (int s = 0; s < MSC_N_STAGE_FORCES; s++) {
       w->stage_force[s] = msc_h5_append_dataset(g, stage_force_names[s], H5T_IEEE_F64LE, 3, rest,
-                                                grain_chunk(n), "N", grain_desc[2 + s], err);
+                                                grain_chunk(n), grain_units[2 + s], grain_desc[2 + s], err);
       if (w->stage_force[s] < 0) {
         H5Gclose(g);
         return -1;
@@ -523,7 +524,7 @@ int msc_h5w_write_stage(msc_h5_writer *w, const msc_stage_result *st, unsigned f
     return -1;
   if (w->n_grains > 0) {
     hsize_t rest[2] = {(hsize_t)w->n_grains, 3};
-    const double *sets[3] = {st->force, st->force_suction, st->force_tension};
+    const double *sets[MSC_N_STAGE_FORCES] = {st->force, st->force_suction, st->force_tension, st->torque};
     for (int s = 0; s < MSC_N_STAGE_FORCES; s++)
       if (msc_h5_write_row(w->stage_force[s], H5T_NATIVE_DOUBLE, row, 3, rest, sets[s], stage_force_names[s],
                            err))

@@ -335,7 +335,7 @@ int msc_h5_append_stage(msc_h5_writer *w, const msc_stage_result *res, msc_error
                          res->n_grains, w->n_grains);
   bool has_grains = res->n_grains > 0;
   size_t n = (size_t)w->n_grains;
-  msc_job *j = job_new(MSC_JOB_STAGE, 9 * n * sizeof(double), err);
+  msc_job *j = job_new(MSC_JOB_STAGE, 12 * n * sizeof(double), err);
   if (!j) return -1;
   msc_stage_result *c = &j->stage;
   *c = *res;
@@ -347,12 +347,14 @@ int msc_h5_append_stage(msc_h5_writer *w, const msc_stage_result *res, msc_error
     double *d = j->data;
     bad |= clean_copy(d, has_grains ? res->force : NULL, 3 * n) |
            clean_copy(d + 3 * n, has_grains ? res->force_suction : NULL, 3 * n) |
-           clean_copy(d + 6 * n, has_grains ? res->force_tension : NULL, 3 * n);
+           clean_copy(d + 6 * n, has_grains ? res->force_tension : NULL, 3 * n) |
+           clean_copy(d + 9 * n, has_grains ? res->torque : NULL, 3 * n);
     c->force = d;
     c->force_suction = d + 3 * n;
     c->force_tension = d + 6 * n;
+    c->torque = d + 9 * n;
   } else {
-    c->force = c->force_suction = c->force_tension = NULL;
+    c->force = c->force_suction = c->force_tension = c->torque = NULL;
   }
   j->snap_flags = bad ? MSC_RECORD_NONFINITE : 0;
   msc_wqueue_push(&w->q, j);

@@ -183,6 +183,7 @@ int msc_run_emit_stage(msc_run_ctx *c, const char *name, msc_error *err) {
   s.force = c->force_si;
   s.force_suction = c->force_suction_si;
   s.force_tension = c->force_tension_si;
+  s.torque = c->torque_si;
   if (msc_h5_append_stage(c->h5, &s, err)) return -1;
   c->cur.stages_written++;
   if (c->opt->cb.on_stage) c->opt->cb.on_stage(c->opt->cb.user, &s);

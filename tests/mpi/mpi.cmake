@@ -49,12 +49,12 @@ if(TARGET meniscus_mpi)
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/laplace-drop.json)
   add_test(NAME mpi_ranks_doublet
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/doublet.json
-                   --rel 1e-11 --sums grains/force grains/torque stages/force)
+                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque)
   # A small wet assembly: 4 fixed grains cut by the slab boundaries, 3 bridges, a condensation increment (the
   # volume operator's sums are chained over the ranks too, so it adds exactly the single-rank volume).
   add_test(NAME mpi_ranks_wet_assembly
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/wet-assembly.json
-                   --rel 1e-11 --sums grains/force grains/torque stages/force)
+                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque)
   # A free grain whose centre crosses the slab boundary at z = 12 (200 steps take it from z = 11 to 13.8 cells)
   # while it drives the fluid: the DEM runs on every rank from the summed forces, so the grain's trajectory
   # carries the force sums' rounding (<= 1e-11 of the largest force, above) into the bounce-back wall velocity,

@@ -66,6 +66,7 @@ typedef struct msc_stage_result {
   msc_regime regime;
   int n_grains;
   const double *force, *force_suction, *force_tension; /* n*3, N */
+  const double *torque;                                /* n*3, N m, about each grain's centre */
 } msc_stage_result;
 
 /* ---- flood fill (engine/observe/clusters.c) ---- */
