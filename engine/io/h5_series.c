@@ -67,7 +67,7 @@ static const char *const stress_desc[MSC_N_STRESS] = {
     "capillary part of the stress tensor",
 };
 static const char *const stage_force_names[MSC_N_STAGE_FORCES] = {"force", "force_suction", "force_tension",
-                                                                   "torque"};
+                                                                  "torque"};
 const char *const msc_regime_names_h5[5] = {"dry", "pendular", "funicular", "capillary", "saturated"};
 
 static hid_t col_ftype(msc_col_type t) {
