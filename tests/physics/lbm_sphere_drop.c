@@ -7,8 +7,11 @@
  * of radius 8 cells is a staircase, and the normal used by the wetting ghost is the analytic one. The 150 deg
  * case does NOT pass: its contact circle (R_s R_d sin(theta) / D = 2.1 cells at R = 8, 3.1 at 12) is below
  * the interface width and the drop climbs off (R = 12 measured: 158.6 deg and drifting after 13,500 steps, ~4
- * times the physics budget); docs/model.md 11. Arguments: steps, ratio, first, last case, nz (0: 4 R + 12),
- * R. */
+ * times the physics budget); docs/model.md 11. The issue's 150 deg check is therefore the flat-interface
+ * form, tests/physics/lbm_sphere_interface.c (contact circle R_s sin(theta) = 6 cells at R_s = 12); this test
+ * keeps the drop at 150 deg as known_defect (lbm_sphere_drop_150) and runs larger drops on a GPU
+ * (SPHERE_BACKEND=cuda, R >= 24: contact circle >= 6.2 cells). Arguments: steps, ratio, first, last case, nz
+ * (0: 4 R + 12), R, number of read-outs (default 4). */
 #include "check.h"
 #include "lbm_setup.h"
 
@@ -22,7 +25,8 @@ static int keep_far(const double *x, void *user) {
   return d > f->r;
 }
 
-static double run_case(double theta_deg, long steps, double ratio, int nz, double R, int *finite) {
+static double run_case(const msc_backend_ops *ops, double theta_deg, long steps, int readouts, double ratio,
+                       int nz, double R, int *finite) {
   /* R = 8: 18 x 18 x 44 cells */
   const int nx = (int)R + 10, ny = nx;
   const double W = 4, Rs = R, Rd0 = R, zs = R + 4;
@@ -33,13 +37,13 @@ static double run_case(double theta_deg, long steps, double ratio, int nz, doubl
   lbm_test_plan(&p, &l, 1, 1);
   msc_error err;
   msc_backend *b;
-  LBM_TRY(msc_backend_cpu.create(&l, &p, 0, &b, &err));
+  LBM_TRY(ops->create(&l, &p, 0, &b, &err));
   msc_solid_sphere sp = {{0, 0, zs}, Rs, {0, 0, 0}, {0, 0, 0}, theta_deg};
   msc_solids s = {0};
   s.spheres = &sp;
   s.n_spheres = 1;
   for (int d = 0; d < 3; d++) s.face_contact_angle_deg[d][0] = s.face_contact_angle_deg[d][1] = 90;
-  LBM_TRY(msc_backend_cpu.set_solids(b, &s, &err));
+  LBM_TRY(ops->set_solids(b, &s, &err));
   /* the drop starts as a sphere cutting the solid at theta0 = theta -+ 10 deg:
    * D^2 = Rs^2 + Rd^2 - 2 Rs Rd cos(theta0) */
   const double t0 = (theta_deg + (theta_deg < 90 ? 10 : theta_deg > 90 ? -10 : 0)) * M_PI / 180;
@@ -52,13 +56,13 @@ static double run_case(double theta_deg, long steps, double ratio, int nz, doubl
         const double r = sqrt(pow(x + 0.5, 2) + pow(y + 0.5, 2) + pow(z + 0.5 - zd, 2));
         phi[x + (size_t)nx * (y + (size_t)ny * z)] = lbm_test_profile(Rd0 - r, W);
       }
-  LBM_TRY(msc_backend_cpu.init_fields(b, phi, NULL, &err));
-  LBM_TRY(msc_backend_cpu.fetch_field(b, MSC_FIELD_SOLID, solid, &err));
+  LBM_TRY(ops->init_fields(b, phi, NULL, &err));
+  LBM_TRY(ops->fetch_field(b, MSC_FIELD_SOLID, solid, &err));
   double th = 0;
-  const long chunk = steps / 4;
-  for (long k = 0; k < steps; k += chunk) {
-    LBM_TRY(msc_backend_cpu.step(b, chunk, &err));
-    LBM_TRY(msc_backend_cpu.fetch_field(b, MSC_FIELD_PHI, phi, &err));
+  const long chunk = steps / readouts;
+  for (long k = 0; k + chunk <= steps; k += chunk) {
+    LBM_TRY(ops->step(b, chunk, &err));
+    LBM_TRY(ops->fetch_field(b, MSC_FIELD_PHI, phi, &err));
     lbm_points pts = {0};
     far_filter f = {{0, 0, zs}, Rs + 3};
     lbm_interface_points(phi, solid, l.n, keep_far, &f, &pts);
@@ -82,13 +86,13 @@ static double run_case(double theta_deg, long steps, double ratio, int nz, doubl
   msc_reduction red = {0};
   double force[3], fp[3], fv[3], tq[3];
   red.force = force, red.force_pressure = fp, red.force_viscous = fv, red.torque = tq;
-  LBM_TRY(msc_backend_cpu.reduce(b, &red, &err));
+  LBM_TRY(ops->reduce(b, &red, &err));
   *finite = red.finite;
   printf("  theta %5.1f: max spurious speed %.3e, quarter-sphere force z %.4g (pressure %.4g)\n", theta_deg,
          red.max_speed, force[2], fp[2]);
   free(phi);
   free(solid);
-  msc_backend_cpu.destroy(b);
+  ops->destroy(b);
   return th;
 }
 
@@ -100,10 +104,21 @@ int main(int argc, char **argv) {
   const int first = argc > 3 ? atoi(argv[3]) : 0, last = argc > 4 ? atoi(argv[4]) : 2;
   const double R = argc > 6 ? atof(argv[6]) : 8;
   const int nz = argc > 5 && atoi(argv[5]) > 0 ? atoi(argv[5]) : 4 * (int)R + 12;
+  const int readouts = argc > 7 && atoi(argv[7]) > 0 ? atoi(argv[7]) : 4;
+  /* SPHERE_BACKEND=cuda: the same case on the CUDA backend (the large drops of docs/model.md 11) */
+  const char *which = getenv("SPHERE_BACKEND");
+  const msc_backend_ops *ops = &msc_backend_cpu;
+  if (which && strcmp(which, "cuda") == 0) {
+    if (!msc_backend_cuda()) {
+      printf("SPHERE_BACKEND=cuda but this build has no CUDA backend\n");
+      return 77;
+    }
+    ops = msc_backend_cuda();
+  }
   for (int i = first; i <= last; i++) {
     int finite = 0;
     const double t0 = lbm_test_now();
-    const double th = run_case(angles[i], steps, ratio, nz, R, &finite);
+    const double th = run_case(ops, angles[i], steps, readouts, ratio, nz, R, &finite);
     printf("sphere drop theta %.0f: measured %.2f deg, error %+.2f deg, %.1f s\n", angles[i], th,
            th - angles[i], lbm_test_now() - t0);
     CHECK(finite, "theta %.0f: non-finite field", angles[i]);
