@@ -487,6 +487,7 @@ components:
         mlups: {type: number, nullable: true}
         steps_per_s: {type: number, nullable: true}
         device: {type: string, nullable: true, example: "cuda:0"}
+        device_note: {type: string, description: "why the job runs where it does (present only when there is something to say), e.g. a device \"auto\" job that fell back to the CPU"}
         records: {type: integer}
         memory_bytes: {type: integer}
         cells: {type: integer}

@@ -88,6 +88,7 @@ typedef struct msd_job {
   int stage_index, n_stages;
   long step;
   char device[32];
+  char device_note[160]; /* why the job runs where it does, e.g. "auto" fell back to the CPU; "" = none */
   bool has_error;
   char err_kind[32];
   char err_message[768];

@@ -153,6 +153,7 @@ json_t *msd_job_json(const msd_job *j, bool full) {
   json_object_set_new(o, "mlups", msd_json_num(j->mlups));
   json_object_set_new(o, "steps_per_s", msd_json_num(j->steps_per_s));
   set_str(o, "device", j->device);
+  if (j->device_note[0]) set_str(o, "device_note", j->device_note);
   json_object_set_new(o, "records", json_integer(j->n_recs));
   json_object_set_new(o, "memory_bytes", json_integer((json_int_t)j->bytes_total));
   json_object_set_new(o, "cells", json_integer(j->cells));

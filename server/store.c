@@ -192,6 +192,7 @@ static msd_job *load_job(msd_ctx *ctx, const char *id) {
   job->eta_s = num(st, "eta_s", NAN);
   job->mlups = num(st, "mlups", NAN);
   str(st, "device", job->device, sizeof job->device);
+  str(st, "device_note", job->device_note, sizeof job->device_note);
   job->bytes_total = (size_t)num(st, "memory_bytes", 0);
   job->cells = (long)num(st, "cells", 0);
   str(st, "backend", job->backend, sizeof job->backend);

@@ -261,6 +261,19 @@ static void run_job(msd_worker *w, msd_job *job) {
   msd_job_log(ctx, job, "%s on %s (owner %s, %zu bytes planned)%s", resume ? "resuming" : "starting",
               w->label, job->owner, job->bytes_total,
               job->resume && !have_ckpt ? "; no checkpoint, from the start" : "");
+  pthread_mutex_lock(&job->mu);
+  job->device_note[0] = '\0'; /* a resumed job may land on another worker */
+  pthread_mutex_unlock(&job->mu);
+  if (job->dev_kind == MSD_DEV_ANY && w->kind == MSD_DEV_CPU) { /* "device": "auto" fell back to the CPU */
+    int gpus = 0;
+    for (int i = 0; i < ctx->n_workers; i++) gpus += ctx->workers[i].kind == MSD_DEV_CUDA;
+    pthread_mutex_lock(&job->mu);
+    snprintf(job->device_note, sizeof job->device_note,
+             "device \"auto\": %s, so this job runs on the CPU backend (%s)",
+             gpus ? "no GPU worker was free" : "this daemon has no GPU", w->label);
+    pthread_mutex_unlock(&job->mu);
+    msd_job_log(ctx, job, "%s", job->device_note);
+  }
 
   run_state rs = {.ctx = ctx, .job = job, .w = w};
   msc_run_options opt;

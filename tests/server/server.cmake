@@ -18,3 +18,5 @@ msc_script_test(NAME server_queue LABELS server TIMEOUT 180
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/queue_fairness.sh)
 msc_script_test(NAME server_divergence_guard LABELS "server;stability" TIMEOUT 120
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/divergence_guard.sh)
+msc_script_test(NAME server_device_auto LABELS server TIMEOUT 120
+                COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/device_auto.sh)
