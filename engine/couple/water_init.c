@@ -149,9 +149,15 @@ static double wi_apply(const wi_geom *g, const uint8_t *solid, double *phi, cons
             zi = ((z % g->n[2]) + g->n[2]) % g->n[2];
         size_t i = wi_index(g, xi, yi, zi);
         if (solid[i]) continue;
-        /* the point in the frame of s->a (minimum image) */
-        double p[3] = {s->a[0] + wi_delta(g, 0, s->a[0], x + 0.5), s->a[1] + wi_delta(g, 1, s->a[1], y + 0.5),
-                       s->a[2] + wi_delta(g, 2, s->a[2], z + 0.5)};
+        /* the point as the minimum image seen from the middle of the shape: seen from one end of a bridge
+         * (the centre of grain a), the cells beyond the other end that lie more than half a periodic length
+         * from a took the distance to a's image, a jump in phi next to grain b that blew up at step 1-2
+         * (docs/stability.md, Owed 2: a doublet bridge of V/R^3 = 1.5 in a 32-cell-long box) */
+        double m[3], p[3];
+        for (int k = 0; k < 3; k++) {
+          m[k] = s->kind == WI_SEGMENT ? s->a[k] + 0.5 * s->ab[k] : s->a[k];
+          p[k] = m[k] + wi_delta(g, k, m[k], (k == 0 ? x : k == 1 ? y : z) + 0.5);
+        }
         double d;
         if (s->kind == WI_SEGMENT) {
           d = wi_segment_distance(p, s->a, s->ab, s->ab2) - radius;

@@ -316,9 +316,7 @@ int msc_units_derive(const msc_scene *scene, msc_lattice_params *lat, msc_stabil
     if (isfinite(v_min)) {
       snprintf(note, sizeof note,
                "%s: V / W^3 of the smallest liquid body; below 0.8 no liquid core survives", where);
-      /* reported, not yet enforced: the api examples triplet-cycle/merge (0.38, 0.19) and the server's test
-       * spec tests/server/specs/tiny.json (0.35) fall below; docs/stability.md, Owed 3 */
-      msc_stability_add(report, "liquid_volume_w3", v_min, "", MSC_LIQUID_VOLUME_W3_MIN, note);
+      msc_stability_add(report, "liquid_volume_w3", v_min, ">=", MSC_LIQUID_VOLUME_W3_MIN, note);
     }
   }
   if (isfinite(r_cells))
