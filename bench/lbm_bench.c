@@ -1,6 +1,8 @@
 /* Throughput of the CPU backend (issue 3 benchmark): MLUPS of the single- and two-phase steps at 64^3 and
  * 128^3, the machine's copy bandwidth measured in the same run (STREAM-like copy, bytes read + written), and
  * the share of the bandwidth bound: MLUPS_bound = bandwidth / (bytes each cell must move per step).
+ * The last columns count the memory traffic with the write-allocate reads of ordinary stores, against the
+ * copy's (1.5 x its counted bytes), since large lattices write their populations with streaming stores.
  * Both are also measured per CPU second of the process (cell updates / CPU s, bytes / CPU s): on a machine
  * shared with other work the wall-clock numbers measure the contention, the per-CPU-second ones the kernel.
  * A second table compares the kernel variants of engine/lbm/step_bulk.h (generic path of step.c, SSE2, AVX2,
@@ -88,8 +90,10 @@ static void fill_lat(msc_lattice_params *l, int N, int two_phase) {
   l->phase_lattice = MSC_LATTICE_D3Q7;
 }
 
-/* steps for about `seconds` of stepping with kernel variant `variant`; returns MLUPS (wall) */
-static double measure(int N, int two_phase, int variant, double seconds, double *mlups_per_cpu_s) {
+/* steps for about `seconds` of stepping with kernel variant `variant`; returns MLUPS (wall); *stream: whether
+ * the bulk path writes the populations with streaming stores (no write-allocate read, step_bulk.h) */
+static double measure(int N, int two_phase, int variant, double seconds, double *mlups_per_cpu_s,
+                      int *stream) {
   msc_lattice_params l;
   fill_lat(&l, N, two_phase);
   msc_plan p;
@@ -104,6 +108,8 @@ static double measure(int N, int two_phase, int variant, double seconds, double 
     return NAN;
   }
   b->kernel_variant = variant;
+  msc_bulk bk;
+  *stream = msc_lbm_bulk_prepare(b, &bk) && bk.stream;
   const size_t n = (size_t)N * N * N;
   double *phi = two_phase ? malloc(n * sizeof *phi) : NULL;
   if (phi)
@@ -145,23 +151,33 @@ int main(int argc, char **argv) {
    * re-reads h once to form phi (+7 x 8): counted in the "moved" column (docs/model.md section 12). */
   const double need[2] = {2 * 19 * 8, 2 * 19 * 8 + 2 * 7 * 8 + 2 * 8};
   const double moved[2] = {2 * 19 * 8, 2 * 19 * 8 + 3 * 7 * 8 + 2 * 8};
+  /* the memory traffic, write-allocate reads included: the copy reads a line before it overwrites it (8 of
+   * every 16 bytes counted: x 1.5); the LBM's ordinary stores do the same for every byte written (g, h, phi),
+   * its streaming stores (large lattices) do not (phi is always stored ordinarily) */
+  const double written[2] = {19 * 8, 19 * 8 + 7 * 8 + 8}, written_ordinary_streamed[2] = {0, 8};
   const int best = msc_lbm_bulk_best_variant();
   const char *vname[5] = {"auto", "generic", "sse2", "avx2", "avx512"};
   printf("threads %d, kernel %s; copy bandwidth %.2f GB/s (read + write), %.2f GB/s per CPU second; load "
          "average at start %s\n\n",
          omp_get_max_threads(), vname[best], bw / 1e9, bw_cpu / 1e9, load0);
   printf("| case | cells | MLUPS | bytes/cell needed | bound MLUPS | share of bound | bytes/cell moved | "
-         "MLUPS per CPU s | bound per CPU s | share per CPU s |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|\n");
+         "MLUPS per CPU s | bound per CPU s | share per CPU s | stores | traffic/cell incl. write-allocate | "
+         "traffic share per CPU s |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const int sizes[2] = {64, 128};
   for (int tp = 0; tp < 2; tp++)
     for (int s = 0; s < 2; s++) {
       double per_cpu;
-      const double m = measure(sizes[s], tp, MSC_LBM_KERNEL_AUTO, seconds, &per_cpu);
+      int stream;
+      const double m = measure(sizes[s], tp, MSC_LBM_KERNEL_AUTO, seconds, &per_cpu, &stream);
       const double bound = bw / need[tp] / 1e6, bound_cpu = bw_cpu / need[tp] / 1e6;
-      printf("| %s D3Q19%s | %d^3 | %.2f | %.0f | %.2f | %.1f %% | %.0f | %.2f | %.2f | %.1f %% |\n",
-             tp ? "two-phase" : "single-phase", tp ? "+D3Q7" : "", sizes[s], m, need[tp], bound,
-             100 * m / bound, moved[tp], per_cpu, bound_cpu, 100 * per_cpu / bound_cpu);
+      const double traffic = moved[tp] + (stream ? written_ordinary_streamed[tp] : written[tp]);
+      printf(
+          "| %s D3Q19%s | %d^3 | %.2f | %.0f | %.2f | %.1f %% | %.0f | %.2f | %.2f | %.1f %% | %s | %.0f | "
+          "%.1f %% |\n",
+          tp ? "two-phase" : "single-phase", tp ? "+D3Q7" : "", sizes[s], m, need[tp], bound, 100 * m / bound,
+          moved[tp], per_cpu, bound_cpu, 100 * per_cpu / bound_cpu, stream ? "streaming" : "ordinary",
+          traffic, 100 * per_cpu * 1e6 * traffic / (1.5 * bw_cpu));
       fflush(stdout);
     }
   printf("\nKernel variants at 64^3 (bit-identical results; MLUPS per CPU second, %.1f s each):\n\n",
@@ -176,7 +192,8 @@ int main(int argc, char **argv) {
         continue;
       }
       double per_cpu;
-      measure(64, tp, v, seconds / 2, &per_cpu);
+      int stream;
+      measure(64, tp, v, seconds / 2, &per_cpu, &stream);
       if (v == MSC_LBM_KERNEL_GENERIC) {
         base = per_cpu;
         printf(" %.2f |", per_cpu);

@@ -7,6 +7,12 @@
 #include "lbm/cpu_state.h"
 #include "lbm/lattice.h"
 
+/* cpuperf: population arrays start on a cache line, so that the bulk path's blocks of 8 cells (64 bytes) are
+ * aligned and its streaming stores apply (docs/model.md section 12.1); freed with free() */
+static double *alloc_populations(size_t count) {
+  return aligned_alloc(64, (count * sizeof(double) + 63) / 64 * 64);
+}
+
 static void cpu_destroy(msc_backend *b) {
   if (!b) return;
   for (int i = 0; i < 2; i++) {
@@ -54,10 +60,10 @@ static int cpu_create(const msc_lattice_params *lat, const msc_plan *plan, int d
   const size_t n = b->n;
   int fail = 0;
   for (int i = 0; i < 2; i++) {
-    b->g[i] = malloc((size_t)q * n * sizeof(double));
+    b->g[i] = alloc_populations((size_t)q * n);
     fail |= !b->g[i];
     if (two) {
-      b->h[i] = malloc((size_t)qp * n * sizeof(double));
+      b->h[i] = alloc_populations((size_t)qp * n);
       fail |= !b->h[i];
     }
   }

@@ -4,6 +4,7 @@
  * arithmetic (no FMA), so every variant gives the same bits. */
 #include <immintrin.h>
 #include <math.h>
+#include <stdint.h>
 
 #include "lbm/lattice.h"
 #include "lbm/step_bulk.h"
@@ -49,9 +50,11 @@ typedef struct bk_ends {
 
 #define BK_V 8
 #define BK_SQRT(v) ((VD)_mm512_sqrt_pd((__m512d)(v)))
+#define BK_STREAM(p, v) _mm512_stream_pd((p), (__m512d)(v))
 #define BK_SUFFIX avx512
 #define BK_TARGET __attribute__((target("avx512f")))
 #include "lbm/step_bulk_kernel.h"
+#undef BK_STREAM
 #undef BK_SQRT
 #undef BK_TARGET
 #undef BK_SUFFIX
@@ -67,6 +70,7 @@ bool msc_lbm_bulk_supported(int variant) {
   case MSC_LBM_KERNEL_AVX2:
     return __builtin_cpu_supports("avx2");
   case MSC_LBM_KERNEL_AVX512:
+  case MSC_LBM_KERNEL_AVX512_STREAM:
     return __builtin_cpu_supports("avx512f");
   default:
     return false;
@@ -84,6 +88,8 @@ bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk) {
   if (v == MSC_LBM_KERNEL_GENERIC) return false;
   if (v == MSC_LBM_KERNEL_AUTO) v = msc_lbm_bulk_best_variant();
   if (!msc_lbm_bulk_supported(v)) return false;
+  const bool force_stream = v == MSC_LBM_KERNEL_AVX512_STREAM;
+  if (force_stream) v = MSC_LBM_KERNEL_AVX512;
   msc_kparams_make(b, &bk->k);
   if (bk->k.link_force) return false; /* option of docs/model.md 3.1: generic path only */
   bk->variant = v;
@@ -95,6 +101,8 @@ bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk) {
   bk->qp = b->two_phase ? b->qp : 0;
   if ((bk->q != 19 && bk->q != 27) || (bk->qp != 0 && bk->qp != 7 && bk->qp != 15)) return false;
   bk->mrt = b->lat.collision == MSC_COLLISION_MRT;
+  bk->stream =
+      force_stream || (size_t)(bk->q + bk->qp) * b->n * sizeof(double) >= MSC_LBM_BULK_STREAM_MIN_BYTES;
   {
     const double cs2 = 1.0 / 3.0; /* hydro_moments of step.c, single phase: rho = rho_g, nu = nu_l */
     bk->one.tau = bk->k.nu_l / cs2 + 0.5;

@@ -18,14 +18,23 @@ enum {
   MSC_LBM_KERNEL_GENERIC = 1, /* every cell through the generic code of step.c (reference, tests) */
   MSC_LBM_KERNEL_SSE2 = 2,    /* bulk path, 2 lanes (any x86-64) */
   MSC_LBM_KERNEL_AVX2 = 3,    /* bulk path, 4 lanes */
-  MSC_LBM_KERNEL_AVX512 = 4   /* bulk path, 8 lanes */
+  MSC_LBM_KERNEL_AVX512 = 4,  /* bulk path, 8 lanes */
+  /* bulk path, 8 lanes, streaming stores whatever the lattice size (tests: AUTO and AVX512 use them only from
+   * MSC_LBM_BULK_STREAM_MIN_BYTES) */
+  MSC_LBM_KERNEL_AVX512_STREAM = 5
 };
+
+/* Streaming (non-temporal) stores pay off only when the populations written in one sweep are far beyond the
+ * last-level cache: measured on the 2-core AMD EPYC of bench/RESULTS.md (2026-12-12, session 3), D3Q19 +
+ * D3Q7 at 128^3 (318 + 117 MB per buffer) +10..25 %, at 64^3 (40 + 15 MB) 0..-20 % */
+#define MSC_LBM_BULK_STREAM_MIN_BYTES ((size_t)128 << 20)
 
 /* Per-sweep context of the bulk path (built before the parallel loop, read-only inside it). */
 typedef struct msc_bulk {
   int variant; /* MSC_LBM_KERNEL_SSE2 .. AVX512 */
   int q, qp;
   bool mrt;
+  bool stream; /* streaming stores for the populations written (lattices of MSC_LBM_BULK_STREAM_MIN_BYTES) */
   int nx, ny;
   size_t n;
   const uint8_t *kind;

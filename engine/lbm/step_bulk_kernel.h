@@ -14,6 +14,11 @@
  *  - in a sum that starts from the literal +0 (moments, gradient), a term 0 * v (= +-0 for finite v) is
  *    skipped: such a sum is never -0 (x + y = -0 needs both -0 under round-to-nearest), and s + (+-0) = s
  *    for every other s.
+ *  - in the collision's e.m1 and e.A.e (SUM3) the 0 * v terms are skipped as well: leaving a +-0 term out of
+ *    a sum changes at most the sign of a zero result, +, - and * keep "equal up to the sign of a zero", and
+ *    the first use, p + 3 e.m1, has p never -0 (a moment sum), so p + (+-0) = p and the difference is gone
+ *    (finite values). Opposite directions share e.A.e and negate e.m1 (3 (-x) = -(3 x), p + (-y) = p - y).
+ *  - 1/(2 rho) = 0.5 * (1/rho): scaling by 2 commutes with rounding while no result is subnormal.
  * Nothing else is reordered or contracted (no FMA: the ISA targets do not enable it and ISO C mode keeps
  * -ffp-contract=off). */
 
@@ -28,6 +33,19 @@ typedef long long VI __attribute__((vector_size(8 * BK_V)));
 
 #define LD(p) (*(const VD *)(p))
 #define ST(p, v) (*(VD *)(p) = (v))
+/* the populations written by a block: streaming (non-temporal) stores when nt (aligned blocks; the next sweep
+ * reads them from memory anyway, so they skip the write-allocate read) */
+#ifdef BK_STREAM
+#define STO(p, v)                                                                                            \
+  do {                                                                                                       \
+    if (nt)                                                                                                  \
+      BK_STREAM(p, v);                                                                                       \
+    else                                                                                                     \
+      ST(p, v);                                                                                              \
+  } while (0)
+#else
+#define STO(p, v) ((void)nt, ST(p, v))
+#endif
 /* all lanes = s, exactly (1.0 * s is s for every s, -0 included) */
 #define VSET(s) (((VD){0} + 1.0) * (s))
 /* c * v for a lattice constant c in {-1, 0, 1}; zv = 0.0 * v */
@@ -41,6 +59,30 @@ typedef long long VI __attribute__((vector_size(8 * BK_V)));
       (acc) -= (v);                                                                                          \
   } while (0)
 
+/* c0 v0 + c1 v1 + c2 v2 summed left to right with the c = 0 terms left out, c in {-1, 0, 1}, at least one
+ * c != 0 (the collision's e.m1 and e.A.e; equal to the reference sum with its 0 * v terms up to the sign of
+ * a zero, see the header comment) */
+BK_TARGET static inline __attribute__((always_inline)) VD BK_FN(bk_sum3_)(int c0, VD v0, int c1, VD v1,
+                                                                          int c2, VD v2) {
+  VD s = c0 > 0 ? v0 : (VD)(-v0);
+  bool have = c0 != 0;
+  if (c1 != 0) {
+    if (have)
+      s = c1 > 0 ? (VD)(s + v1) : (VD)(s - v1);
+    else
+      s = c1 > 0 ? v1 : (VD)(-v1);
+  }
+  have = have || c1 != 0;
+  if (c2 != 0) {
+    if (have)
+      s = c2 > 0 ? (VD)(s + v2) : (VD)(s - v2);
+    else
+      s = c2 > 0 ? v2 : (VD)(-v2);
+  }
+  return s;
+}
+#define SUM3 BK_FN(bk_sum3_)
+
 /* Collides the BK_V cells c .. c + BK_V - 1 (padded index pc of the first): cell_update of step.c. The
  * population a streamed into the first cell is gp[a][x] (hp[a][x] for h), the next ones follow along x,
  * except at the row ends: fix & 1: lane 0 is x = 0, fix & 2: lane BK_V - 1 is x = nx - 1, whose
@@ -49,7 +91,7 @@ typedef long long VI __attribute__((vector_size(8 * BK_V)));
 BK_TARGET static inline __attribute__((always_inline)) void
 BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, const double *const *gp,
                  const double *const *hp, const bk_ends *ends, int fix, size_t x, size_t c, size_t pc,
-                 double *restrict gd, double *restrict hd) {
+                 double *restrict gd, double *restrict hd, const bool nt) {
   const msc_kparams *k = &bk->k;
   const size_t n = bk->n;
   const bool two = QP != 0;
@@ -123,7 +165,10 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
   /* one fluid: tau, omega, 1/(2 rho), 1/rho are the same in every cell, computed once (msc_bulk.one) */
   const VD tau = two ? nu / cs2 + 0.5 : VSET(bk->one.tau);
   const VD omega = two ? 1.0 / tau : VSET(bk->one.omega);
-  const VD h2r = two ? 0.5 / rho : VSET(bk->one.h2r);
+  /* 1/(2 rho) as (1/rho)/2: scaling by 2 commutes with rounding, so 0.5 (1/rho) = 0.5/rho exactly (for
+   * |rho| < 2^1021, where neither result is subnormal); one vector division less */
+  const VD ir = two ? 1.0 / rho : VSET(bk->one.ir);
+  const VD h2r = two ? 0.5 * ir : VSET(bk->one.h2r);
   VD u[3] = {j[0] + F0[0] * h2r, j[1] + F0[1] * h2r, j[2] + F0[2] * h2r};
   VD F[3] = {F0[0], F0[1], F0[2]};
   if (two) {
@@ -143,7 +188,6 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
                       m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
                       m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
   /* hydro_collide (sections 3.2, 3.3) */
-  const VD ir = two ? 1.0 / rho : VSET(bk->one.ir);
   if (mrt) {
     const VD m1[3] = {u[0] + 0.5 * F[0] * ir, u[1] + 0.5 * F[1] * ir, u[2] + 0.5 * F[2] * ir};
     const VD r = 1.0 - omega, fo = (1.0 - 0.5 * omega) * ir;
@@ -154,16 +198,26 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
                      u[0] * u[2] + r * pneq[4] + fo * (u[0] * F[2] + u[2] * F[0]),
                      u[1] * u[2] + r * pneq[5] + fo * (u[1] * F[2] + u[2] * F[1])};
     const VD trA = A[0] + A[1] + A[2];
-    const VD zm[3] = {0.0 * m1[0], 0.0 * m1[1], 0.0 * m1[2]};
-    const VD zA[6] = {0.0 * A[0], 0.0 * A[1], 0.0 * A[2], 0.0 * A[3], 0.0 * A[4], 0.0 * A[5]};
+    const VD T = 1.5 * trA;
+    /* w_a (p + 3 e.m1 + 4.5 e.A.e - 1.5 trA) per pair (a, opp a): e.m1 changes sign, e.A.e does not, so
+     * both come from one evaluation (exact: 3 (-x) = -(3 x), p + (-y) = p - y); the rest direction is
+     * w_0 (p - 1.5 trA). See the header comment for why the skipped 0 * v terms cannot change a bit. */
 #pragma GCC unroll 27
     for (int a = 0; a < Q; a++) {
+      const int ao = MSC_OPP(Q, a);
+      if (ao < a) continue; /* written with its partner */
+      if (ao == a) {
+        STO(gd + (size_t)a * n + c, MSC_W(Q, a) * (p - T));
+        continue;
+      }
       const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
-      const VD em = TERM(ex, m1[0], zm[0]) + TERM(ey, m1[1], zm[1]) + TERM(ez, m1[2], zm[2]);
-      const VD eAe =
-          TERM(ex * ex, A[0], zA[0]) + TERM(ey * ey, A[1], zA[1]) + TERM(ez * ez, A[2], zA[2]) +
-          2.0 * (TERM(ex * ey, A[3], zA[3]) + TERM(ex * ez, A[4], zA[4]) + TERM(ey * ez, A[5], zA[5]));
-      ST(gd + (size_t)a * n + c, MSC_W(Q, a) * (p + 3.0 * em + 4.5 * eAe - 1.5 * trA));
+      const VD em3 = 3.0 * SUM3(ex, m1[0], ey, m1[1], ez, m1[2]);
+      VD eAe = SUM3(ex * ex, A[0], ey * ey, A[1], ez * ez, A[2]);
+      if (ex * ey != 0 || ex * ez != 0 || ey * ez != 0)
+        eAe = eAe + 2.0 * SUM3(ex * ey, A[3], ex * ez, A[4], ey * ez, A[5]);
+      const VD X = 4.5 * eAe;
+      STO(gd + (size_t)a * n + c, MSC_W(Q, a) * (((p + em3) + X) - T));
+      STO(gd + (size_t)ao * n + c, MSC_W(Q, ao) * (((p - em3) + X) - T));
     }
   } else {
     const VD uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
@@ -179,7 +233,7 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
       const double w = MSC_W(Q, a);
       const VD geq = w * (p + 3.0 * eu + 4.5 * eu * eu - 1.5 * uu);
       const VD guo = w * (3.0 * eF + 9.0 * eu * eF - 3.0 * uF) * ir;
-      ST(gd + (size_t)a * n + c, g[a] - omega * (g[a] - geq) + fo * guo);
+      STO(gd + (size_t)a * n + c, g[a] - omega * (g[a] - geq) + fo * guo);
     }
   }
   if (two) {
@@ -203,7 +257,7 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
       const VD eu = TERM(ex, u[0], zu[0]) + TERM(ey, u[1], zu[1]) + TERM(ez, u[2], zu[2]);
       const VD en = TERM(ex, grad[0], zg[0]) + TERM(ey, grad[1], zg[1]) + TERM(ez, grad[2], zg[2]);
       const VD heq = w * (phi * (1.0 + eu * ics2) + lam * en);
-      ST(hd + (size_t)a * n + c, h[a] - k->omega_phase * (h[a] - heq));
+      STO(hd + (size_t)a * n + c, h[a] - k->omega_phase * (h[a] - heq));
     }
   }
 }
@@ -247,13 +301,16 @@ BK_TARGET static void BK_FN(bk_run_)(const msc_bulk *bk, const double *const *gp
 #undef BK_CASE
     return;
   }
+  /* streaming stores for the whole blocks when every population's block is aligned to the vector */
+  const bool nt = BK_V > 1 && bk->stream && bk->n % BK_V == 0 && (uintptr_t)(gd + c) % (8 * BK_V) == 0 &&
+                  (!hd || (uintptr_t)(hd + c) % (8 * BK_V) == 0);
 #define BK_CASE(Q_, QP_, M_)                                                                                 \
   if (bk->q == Q_ && bk->qp == QP_ && bk->mrt == M_) {                                                       \
     size_t i = 0;                                                                                            \
     for (; i + BK_V <= (size_t)len; i += BK_V)                                                               \
-      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(i), x + i, c + i, pc + i, gd, hd);              \
-    if (i < (size_t)len)                                                                                     \
-      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(last), x + last, c + last, pc + last, gd, hd);  \
+      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(i), x + i, c + i, pc + i, gd, hd, nt);          \
+    if (i < (size_t)len) BK_FN(bk_block_)                                                                    \
+    (bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(last), x + last, c + last, pc + last, gd, hd, false);             \
     return;                                                                                                  \
   }
   BK_CASE(19, 0, true)
@@ -331,12 +388,15 @@ BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const dou
                   hd, phi);
     x = e;
   }
+  _mm_sfence(); /* order the streaming stores before the sweep's closing barrier */
 }
 #endif
 
+#undef SUM3
 #undef ACC
 #undef TERM
 #undef VSET
+#undef STO
 #undef ST
 #undef LD
 #undef VI

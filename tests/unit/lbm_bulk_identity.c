@@ -88,9 +88,11 @@ static int check_scene(const gpu_scene *s, const double *pressure) {
   void *ref = run_variant(s, pressure, MSC_LBM_KERNEL_GENERIC, &ref_size, &bulk_ref, &link);
   REQUIRE(ref != NULL, "%s: the generic run failed", s->name);
   CHECK(!bulk_ref, "%s: the generic variant must not take the bulk path", s->name);
-  const int variants[3] = {MSC_LBM_KERNEL_SSE2, MSC_LBM_KERNEL_AVX2, MSC_LBM_KERNEL_AVX512};
-  const char *names[3] = {"sse2", "avx2", "avx512"};
-  for (int v = 0; v < 3; v++) {
+  /* avx512s: the streaming stores of large lattices (step_bulk.h), forced on these small ones */
+  const int variants[4] = {MSC_LBM_KERNEL_SSE2, MSC_LBM_KERNEL_AVX2, MSC_LBM_KERNEL_AVX512,
+                           MSC_LBM_KERNEL_AVX512_STREAM};
+  const char *names[4] = {"sse2", "avx2", "avx512", "avx512s"};
+  for (int v = 0; v < 4; v++) {
     if (!msc_lbm_bulk_supported(variants[v])) {
       printf("%-24s %-7s not supported by this CPU: not run\n", s->name, names[v]);
       continue;
