@@ -120,9 +120,8 @@ static int print_decomposition(const msc_scene *scene, const msc_run_report *r) 
   if (scene->ranks <= 1 || !r->plan.lattice) return 0;
   msc_decomp_request req;
   msc_decomp_request_from_plan(&r->lattice, &r->plan, scene->ranks, &req);
-  /* mpi (issue 10): the CPU backend over ranks (meniscus-mpi) cuts z slabs */
-  req.parts[0] = req.parts[1] = 1;
-  req.parts[2] = scene->ranks;
+  /* mpi (issue 10): what meniscus-mpi runs, the CPU backend over ranks (z slabs, its storage) */
+  msc_decomp_request_cpu_ranks(&r->plan, &req);
   msc_decomp d;
   msc_error err;
   msc_error_clear(&err);
@@ -132,8 +131,8 @@ static int print_decomposition(const msc_scene *scene, const msc_run_report *r) 
   }
   char text[8192];
   msc_decomp_describe(&d, text, sizeof text);
-  printf("decomposition over %d ranks (mpirun -np %d meniscus-mpi; halo bytes of the planned exchange,\n"
-         "the CPU backend over ranks sends whole ghost planes: docs/scale-out.md section 3a):\n%s",
+  printf("decomposition over %d ranks (mpirun -np %d meniscus-mpi; halo bytes received per step, the\n"
+         "crossing populations and phi 2 layers deep next to solids; docs/scale-out.md section 2):\n%s",
          scene->ranks, scene->ranks, text);
   return 0;
 }

@@ -31,6 +31,18 @@ void msc_decomp_request_from_plan(const msc_lattice_params *lat, const msc_plan 
   req->q_hydro = plan->lattice ? plan->q_hydro : 0;
   req->q_phase = plan->phase_field ? plan->q_phase : 0;
   req->bytes_per_cell = plan->bytes_per_cell;
+  if (!plan->solids) req->halo_phi = 1; /* the stencils alone: no wetting ghost next to a face */
+}
+
+void msc_decomp_request_cpu_ranks(const msc_plan *plan, msc_decomp_request *req) {
+  req->parts[0] = req->parts[1] = 1;
+  req->parts[2] = req->ranks;
+  req->window_planes = req->ranks > 1 ? MSC_DECOMP_WINDOW_PLANES : 0;
+  /* engine/protocol/run.c allocate_buffers: pressure, solid_d (8), owner (4), solid (1), phi, velocity */
+  size_t per_cell = 8 + 8 + 4 + 1;
+  if (plan->phase_field) per_cell += 8;
+  if (plan->snapshot_fields & MSC_FIELD_VELOCITY) per_cell += 24;
+  req->replicated_bytes = per_cell * (size_t)req->n[0] * (size_t)req->n[1] * (size_t)req->n[2];
 }
 
 /* ---- velocity sets ---- */
@@ -181,6 +193,10 @@ int msc_decomp_subdomain(const msc_decomp *d, int rank, msc_subdomain *out) {
     msc_dir_of_index(i, dir);
     const int nb = msc_decomp_neighbor(d, rank, dir);
     if (nb < 0 || nb == rank) continue;
+    /* the window storage pads split axes only: a direction along an unsplit axis is a local wrap there */
+    bool local = false;
+    for (int a = 0; a < 3; a++) local |= d->req.window_planes > 0 && dir[a] != 0 && d->parts[a] == 1;
+    if (local) continue;
     int seen = 0;
     for (int k = 0; k < n_peers; k++)
       if (peers[k] == nb) seen = 1;
@@ -194,7 +210,30 @@ int msc_decomp_subdomain(const msc_decomp *d, int rank, msc_subdomain *out) {
   out->halo_bytes_dist = dist;
   out->halo_bytes_phi = phi;
   out->halo_bytes = dist + phi;
-  out->memory_bytes = out->padded_cells * d->req.bytes_per_cell + 2 * out->halo_bytes;
+  out->memory_bytes =
+      out->padded_cells * d->req.bytes_per_cell + 2 * out->halo_bytes + d->req.replicated_bytes;
+  if (d->req.window_planes > 0) {
+    /* the CPU backend over ranks (engine/mpi/backend_mpi.c): a window of the owned box plus window_planes
+     * beyond each face with a neighbour; send and receive buffers of both faces for its largest message
+     * (every g and h population of 2 planes and window_planes padded planes of phi); a window-sized buffer of
+     * 3 doubles a cell for fetch_field */
+    const int G = d->req.window_planes;
+    size_t window = 1, face = 0;
+    for (int a = 0; a < 3; a++) {
+      int n = out->size[a];
+      if (d->parts[a] > 1) {
+        n += (out->neighbor[a][0] >= 0 ? G : 0) + (out->neighbor[a][1] >= 0 ? G : 0);
+        face = out->cells / (size_t)out->size[a];
+      }
+      window *= (size_t)n;
+    }
+    const size_t pad_face = face ? face + 2 * (size_t)(out->size[0] + out->size[1]) + 4 : 0; /* z slabs */
+    const size_t q = (size_t)d->req.q_hydro + (size_t)d->req.q_phase;
+    const size_t staging = 4 * sizeof(double) * (2 * q * face + (size_t)G * pad_face);
+    out->padded_cells = window;
+    out->memory_bytes =
+        window * d->req.bytes_per_cell + staging + 3 * sizeof(double) * window + d->req.replicated_bytes;
+  }
   return 0;
 }
 
@@ -261,6 +300,7 @@ int msc_decomp_make(const msc_decomp_request *req, msc_decomp *out, msc_error *e
   if (r->min_thickness < 1) r->min_thickness = MSC_DECOMP_MIN_THICKNESS;
   out->pad = r->halo_dist;
   if (r->q_phase > 0 && r->halo_phi > out->pad) out->pad = r->halo_phi;
+  if (r->window_planes > out->pad) out->pad = r->window_planes; /* a slab must be able to send them */
 
   if (r->parts[0] || r->parts[1] || r->parts[2]) {
     for (int a = 0; a < 3; a++) out->parts[a] = r->parts[a] > 0 ? r->parts[a] : 1;
@@ -414,6 +454,14 @@ void msc_decomp_describe(const msc_decomp *d, char *buf, size_t n) {
   if (d->req.q_hydro) outf(&o, ")");
   if (d->req.q_phase) outf(&o, ", phi %d layers", d->req.halo_phi);
   outf(&o, "; %d ghost layer%s stored\n", d->pad, d->pad == 1 ? "" : "s");
+  if (d->req.window_planes > 0) {
+    char rb[32];
+    human(rb, sizeof rb, d->req.replicated_bytes);
+    outf(&o,
+         "storage        the CPU backend over ranks: %d planes beyond each face with a neighbour, none along "
+         "the other axes; %s of whole-lattice fields on every rank\n",
+         d->req.window_planes, rb);
+  }
   size_t cmin = (size_t)-1, cmax = 0, hmax = 0, mmax = 0, ctot = 0;
   for (int r = 0; r < ranks; r++) {
     msc_subdomain s;

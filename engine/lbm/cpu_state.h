@@ -73,6 +73,10 @@ typedef struct msc_backend msc_lbm;
 /* kernels (step.c) */
 void msc_lbm_phi_update(msc_lbm *b); /* phi = sum of streamed h, then wetting ghosts and halo */
 void msc_lbm_step_once(msc_lbm *b);
+/* added (mpi, issue 10): the step's two passes over planes [z_lo, z_hi) only; msc_lbm_step_once is
+ * phi_update, sweep_planes(0, nz), then flip cur */
+void msc_lbm_gather_phi_planes(msc_lbm *b, int z_lo, int z_hi); /* phi = sum of streamed h, no ghosts */
+void msc_lbm_sweep_planes(msc_lbm *b, int z_lo, int z_hi);      /* into the other buffer, no flip */
 /* pulls the pre-collision populations of a cell with all boundary rules; returns p*, u (with force) */
 void msc_lbm_cell_macro(const msc_lbm *b, size_t c, int x, int y, int z, double *pstar, double u[3],
                         double pineq[6]);

@@ -353,7 +353,7 @@ MSC_INLINE void cell_update(const msc_lbm *b, const msc_kparams *k, const int Q,
   }
 }
 
-MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt) {
+MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt, int z_lo, int z_hi) {
   msc_kparams k;
   msc_kparams_make(b, &k);
   const int nx = b->nx, ny = b->ny, nz = b->nz;
@@ -363,7 +363,7 @@ MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt) {
   msc_bulk bk; /* lbmperf: cells with no solid neighbour go through step_bulk.c (bit-identical) */
   const bool bulk = msc_lbm_bulk_prepare(b, &bk);
 #pragma omp parallel for collapse(2) schedule(static) if (b->n >= MSC_LBM_OMP_MIN_CELLS)
-  for (int z = 0; z < nz; z++) {
+  for (int z = z_lo; z < z_hi; z++) {
     for (int y = 0; y < ny; y++) {
       const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
       const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
@@ -383,17 +383,16 @@ MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt) {
       }
     }
   }
-  b->cur = 1 - b->cur;
 }
 
-MSC_INLINE void gather_phi(msc_lbm *b, const int QP) {
+MSC_INLINE void gather_phi(msc_lbm *b, const int QP, int z_lo, int z_hi) {
   const int nx = b->nx, ny = b->ny, nz = b->nz;
   const double *hs = b->h[b->cur];
   const uint8_t *kind = b->kind;
   msc_bulk bk; /* lbmperf: cells with no solid neighbour go through step_bulk.c (bit-identical) */
   const bool bulk = msc_lbm_bulk_prepare(b, &bk);
 #pragma omp parallel for collapse(2) schedule(static) if (b->n >= MSC_LBM_OMP_MIN_CELLS)
-  for (int z = 0; z < nz; z++) {
+  for (int z = z_lo; z < z_hi; z++) {
     for (int y = 0; y < ny; y++) {
       const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
       const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
@@ -420,28 +419,33 @@ MSC_INLINE void gather_phi(msc_lbm *b, const int QP) {
   }
 }
 
+/* mpi (issue 10): the gather and the sweep over planes [z_lo, z_hi) only, so that engine/mpi can update the
+ * planes that need no neighbour's data while the exchange runs (docs/scale-out.md section 3) */
+void msc_lbm_gather_phi_planes(msc_lbm *b, int z_lo, int z_hi) {
+  if (!b->two_phase) return;
+  if (b->qp == 7)
+    gather_phi(b, 7, z_lo, z_hi);
+  else
+    gather_phi(b, 15, z_lo, z_hi);
+}
+
 void msc_lbm_phi_update(msc_lbm *b) {
   if (!b->two_phase) return;
-  if (!b->phi_fresh) {
-    if (b->qp == 7)
-      gather_phi(b, 7);
-    else
-      gather_phi(b, 15);
-  }
+  if (!b->phi_fresh) msc_lbm_gather_phi_planes(b, 0, b->nz);
   msc_lbm_fill_ghosts(b);
   b->phi_fresh = true;
 }
 
-void msc_lbm_step_once(msc_lbm *b) {
-  msc_lbm_phi_update(b);
+/* writes the other buffer for planes [z_lo, z_hi); the caller flips cur when every plane is done */
+void msc_lbm_sweep_planes(msc_lbm *b, int z_lo, int z_hi) {
   const bool mrt = b->lat.collision == MSC_COLLISION_MRT;
   const int q = b->q, qp = b->two_phase ? b->qp : 0;
 #define MSC_SWEEP(Q, QP)                                                                                     \
   if (q == Q && qp == QP) {                                                                                  \
     if (mrt)                                                                                                 \
-      sweep(b, Q, QP, true);                                                                                 \
+      sweep(b, Q, QP, true, z_lo, z_hi);                                                                     \
     else                                                                                                     \
-      sweep(b, Q, QP, false);                                                                                \
+      sweep(b, Q, QP, false, z_lo, z_hi);                                                                    \
   }
   MSC_SWEEP(19, 0)
   MSC_SWEEP(19, 7)
@@ -450,6 +454,12 @@ void msc_lbm_step_once(msc_lbm *b) {
   MSC_SWEEP(27, 7)
   MSC_SWEEP(27, 15)
 #undef MSC_SWEEP
+}
+
+void msc_lbm_step_once(msc_lbm *b) {
+  msc_lbm_phi_update(b);
+  msc_lbm_sweep_planes(b, 0, b->nz);
+  b->cur = 1 - b->cur;
   b->phi_fresh = false;
   b->step++;
 }

@@ -160,3 +160,78 @@ void msc_lbm_sub_keep_links(msc_backend *b, int z_lo, int z_hi) {
   }
   b->link_start[b->n_spheres] = w;
 }
+
+/* ---- the step split at its exchanges ---- */
+
+void msc_lbm_sub_gather(msc_backend *b, int z_lo, int z_hi) {
+  msc_lbm_gather_phi_planes(b, z_lo, z_hi);
+}
+
+void msc_lbm_sub_fill_ghosts(msc_backend *b) {
+  if (b->two_phase) msc_lbm_fill_ghosts(b);
+}
+
+void msc_lbm_sub_set_phi_fresh(msc_backend *b) {
+  if (b->two_phase) b->phi_fresh = true;
+}
+
+void msc_lbm_sub_sweep(msc_backend *b, int z_lo, int z_hi) {
+  if (z_hi > z_lo) msc_lbm_sweep_planes(b, z_lo, z_hi);
+}
+
+void msc_lbm_sub_flip(msc_backend *b) { /* as the end of msc_lbm_step_once */
+  b->cur = 1 - b->cur;
+  b->phi_fresh = false;
+  b->step++;
+}
+
+long msc_lbm_sub_step(const msc_backend *b) {
+  return b->step;
+}
+
+int msc_lbm_sub_pops_ez(const msc_backend *b, int which, int ez, int *list) {
+  if (which == 1 && !b->two_phase) return 0;
+  msc_velset v;
+  msc_velset_get(which == 0 ? b->lat.lattice : b->lat.phase_lattice, &v);
+  int n = 0;
+  for (int a = 0; a < v.q; a++)
+    if (v.e[a][2] == ez) list[n++] = a;
+  return n;
+}
+
+/* plane of a padded phi index (plane z is stored at z + 1) */
+static int pad_plane(const msc_lbm *b, size_t pad) {
+  return (int)(pad / b->spy) - 1;
+}
+
+void msc_lbm_sub_ghost_reach(const msc_backend *b, int z_lo, int z_hi, int layers, int *below, int *above) {
+  int lo = 0, hi = 0;
+  for (size_t i = 0; b->two_phase && i < b->n_ghosts; i++) {
+    const msc_ghost *gh = &b->ghosts[i];
+    const int zg = pad_plane(b, gh->pad);
+    if (zg < z_lo - layers || zg >= z_hi + layers) continue;
+    for (int m = 0; m < gh->n_corners; m++) {
+      const int zc = pad_plane(b, gh->corner[m]);
+      if (zc < z_lo && z_lo - zc > lo) lo = z_lo - zc;
+      if (zc >= z_hi && zc - z_hi + 1 > hi) hi = zc - z_hi + 1;
+    }
+  }
+  *below = lo;
+  *above = hi;
+}
+
+void msc_lbm_sub_local_planes(const msc_backend *b, int z_lo, int z_hi, int *f_lo, int *f_hi) {
+  int lo = z_lo, hi = z_hi;
+  for (size_t i = 0; b->two_phase && i < b->n_ghosts; i++) {
+    const msc_ghost *gh = &b->ghosts[i];
+    const int zg = pad_plane(b, gh->pad);
+    if (zg < z_lo || zg >= z_hi) continue;
+    for (int m = 0; m < gh->n_corners; m++) {
+      const int zc = pad_plane(b, gh->corner[m]);
+      if (zc < z_lo && zg + 1 > lo) lo = zg + 1;
+      if (zc >= z_hi && zg < hi) hi = zg;
+    }
+  }
+  *f_lo = lo;
+  *f_hi = hi > lo ? hi : lo;
+}

@@ -57,6 +57,30 @@ void msc_lbm_sub_forces(msc_backend *b, msc_reduction *out);
  * lattice is counted by exactly one rank. Call after every set_solids. */
 void msc_lbm_sub_keep_links(msc_backend *b, int z_lo, int z_hi);
 
+/* ---- the step split at its exchanges (docs/scale-out.md section 3) ---- */
+
+/* phi = sum of the streamed h on planes [z_lo, z_hi) (no wetting ghosts, no halo). */
+void msc_lbm_sub_gather(msc_backend *b, int z_lo, int z_hi);
+/* Wetting ghosts of every solid cell next to fluid, then the padded halo, from phi as it is. */
+void msc_lbm_sub_fill_ghosts(msc_backend *b);
+/* Declares phi current (the caller gathered and exchanged it), so later backend calls do not gather again. */
+void msc_lbm_sub_set_phi_fresh(msc_backend *b);
+/* Collision + streaming of planes [z_lo, z_hi) into the other buffer; msc_lbm_sub_flip ends the step. */
+void msc_lbm_sub_sweep(msc_backend *b, int z_lo, int z_hi);
+void msc_lbm_sub_flip(msc_backend *b);
+/* Steps done (the checkpoint's step). */
+long msc_lbm_sub_step(const msc_backend *b);
+/* Population indices of distribution `which` (0 g, 1 h) whose velocity has z component ez; returns the
+ * count (list holds up to 27). */
+int msc_lbm_sub_pops_ez(const msc_backend *b, int which, int ez, int *list);
+/* How far the wetting ghosts of the planes [z_lo - layers, z_hi + layers) read phi outside the owned planes
+ * [z_lo, z_hi): *below, *above receive the planes beyond each end that a ghost's interpolation corner reaches
+ * (0: none). */
+void msc_lbm_sub_ghost_reach(const msc_backend *b, int z_lo, int z_hi, int layers, int *below, int *above);
+/* The owned planes [*f_lo, *f_hi) within [z_lo, z_hi) whose wetting ghosts read only owned phi: after the
+ * owned gather their phi is final before any neighbour's phi arrives. */
+void msc_lbm_sub_local_planes(const msc_backend *b, int z_lo, int z_hi, int *f_lo, int *f_hi);
+
 #ifdef __cplusplus
 }
 #endif

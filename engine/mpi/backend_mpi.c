@@ -1,18 +1,33 @@
 /* The CPU backend over MPI ranks, one z slab per rank (meniscus/backend_mpi.h, docs/scale-out.md section 3).
  *
- * Rank k owns global planes [lo, hi) and holds a CPU lattice of planes [lo - G, hi + G) (G ghost planes on
- * each side that has a neighbour; none beyond a wall). The local z axis is a wall axis: its faces at the
- * ends of the ghost zone give wrong values there, but those spread by one plane per step at most and the
- * ghost planes are overwritten with the owners' values before every step, so owned cells never see them. */
+ * Rank k owns global planes [lo, hi) and holds a CPU lattice of planes [lo - G, hi + G) (G stored ghost
+ * planes on each side that has a neighbour; none beyond a wall). Only the owned planes are computed. Per step
+ * two messages go to each neighbour (the minimal exchange, section 2):
+ *   1. the populations of g and h that cross the face, from the one plane next to it (pull streaming reads
+ *      x - e_a; |e_z| <= 1): 5 of D3Q19, 1 of D3Q7 (9 of D3Q27, 5 of D3Q15);
+ *   2. phi, gathered from the streamed h, depth_phi planes deep: 1 for the gradient and Laplacian stencils
+ *      (and the link density jumps), plus however far the interpolation corners of the wetting ghosts of
+ *      the solid cells in that plane reach (counted from the ghost list at every set_solids; 1 more for
+ *      spheres >= 3 cells in radius, measured in docs/scale-out.md section 2). Every rank fills the ghosts
+ *      it holds from that phi, so no third message is needed.
+ * Message 1 travels while the interior planes gather phi; message 2 while the interior planes whose ghosts
+ * read only owned phi collide and stream (polled with MPI_Testall between chunks of planes); then the rim
+ * planes follow. The local z axis is a wall axis; its faces lie at the far ends of the ghost zone, which the
+ * owned planes never read. The record's force sums (moments at x_f - e_a, one plane further) and the refill
+ * of uncovered cells (all populations of the neighbours) get a fuller exchange when they need it. */
 #include "meniscus/backend_mpi.h"
 
 #include <math.h>
 #include <mpi.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "lbm/subdomain.h"
 #include "meniscus/mpi_collect.h"
+
+/* planes of the interior updated between two polls of the messages in flight */
+#define MSC_MPI_CHUNK_PLANES 4
 
 typedef struct mpi_backend {
   MPI_Comm comm;
@@ -20,21 +35,30 @@ typedef struct mpi_backend {
   msc_lattice_params glat; /* the whole lattice */
   msc_plan plan;
   msc_backend *local; /* the window */
+  bool two_phase;
   int nz_global;
-  int lo, hi;                /* owned global planes */
-  int z0;                    /* global plane of local plane 0 (may be < 0 on a periodic axis) */
-  int own_lo, own_hi;        /* owned local planes */
-  int nz_local;              /* planes of the window */
-  int lower, upper;          /* neighbour ranks, -1 beyond a wall */
-  int depth_g, depth_h;      /* ghost planes exchanged of g and h */
-  size_t plane, nlocal;      /* cells of a plane, of the window */
-  size_t plane_pad;          /* cells of a plane of the padded phi grid */
-  bool halo_fresh;           /* ghost planes hold the owners' current values */
+  int lo, hi;         /* owned global planes */
+  int z0;             /* global plane of local plane 0 (may be < 0 on a periodic axis) */
+  int own_lo, own_hi; /* owned local planes */
+  int nz_local;       /* planes of the window */
+  int lower, upper;   /* neighbour ranks, -1 beyond a wall */
+  int ghost_planes;   /* planes stored beyond each face that has a neighbour */
+  int depth_phi;      /* planes of phi exchanged per step (msc_lbm_sub_ghost_reach, agreed by all ranks) */
+  int f_lo, f_hi;     /* owned planes whose wetting ghosts read owned phi only */
+  int nx, ny;
+  size_t plane, plane_pad, nlocal; /* cells of a plane, of a padded phi plane, of the window */
+  int pops[2][2][27];              /* [g, h][ez = -1, +1]: the populations that cross a z face */
+  int npops[2][2];
+  bool dist_ok; /* the ghost plane next to each face holds the crossing populations of the current buffers */
+  bool phi_ok;  /* phi gathered on the owned planes and received depth_phi planes beyond each face */
   double *send[2], *recv[2]; /* [0]: to / from lower, [1]: to / from upper */
   size_t buf_len;
   double *field; /* window-sized buffer for fetch_field (3 components) */
   int *counts, *displs;
   int ns_global; /* spheres of the last set_solids */
+  msc_mpi_halo_stats stats;
+  size_t bytes_this_step;
+  double wait_this_step;
 } mpi_backend;
 
 static mpi_backend *as_mpi(msc_backend *b) {
@@ -90,12 +114,13 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
   MPI_Comm_size(m->comm, &m->size);
   m->glat = *lat;
   m->plan = *plan;
+  m->two_phase = plan->phase_field;
   m->nz_global = lat->n[2];
   const int P = m->size, nz = lat->n[2];
   const bool periodic = lat->boundary[2] == MSC_BOUNDARY_PERIODIC;
-  m->depth_g = MSC_MPI_GHOST_G;
-  m->depth_h = plan->phase_field ? MSC_MPI_GHOST_H : 0;
-  const int G = P > 1 ? (m->depth_h > m->depth_g ? m->depth_h : m->depth_g) : 0;
+  const int G = P > 1 ? MSC_MPI_GHOST_PLANES : 0;
+  m->ghost_planes = G;
+  m->depth_phi = m->two_phase && P > 1 ? 1 : 0;
   /* the slab rule of meniscus/decomp.h: the first nz mod P slabs get one plane more */
   const int base = nz / P, extra = nz % P, k = m->rank;
   m->lo = k * base + (k < extra ? k : extra);
@@ -104,7 +129,7 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
     mpi_destroy((msc_backend *)m);
     return msc_error_set(err, "",
                          "mpi backend: %d ranks give slabs of %d planes along z (%d cells), fewer than "
-                         "the %d ghost planes a slab must supply; use at most %d ranks",
+                         "the %d planes a slab must be able to send; use at most %d ranks",
                          P, base, nz, G, nz / (G > 0 ? G : 1));
   }
   m->lower = k > 0 ? k - 1 : (periodic && P > 1 ? P - 1 : -1);
@@ -115,6 +140,8 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
   m->own_lo = glo;
   m->own_hi = glo + (m->hi - m->lo);
   m->nz_local = m->own_hi + ghi;
+  m->f_lo = m->own_lo;
+  m->f_hi = m->own_hi;
   msc_lattice_params local = *lat;
   local.n[2] = m->nz_local;
   if (P > 1) local.boundary[2] = MSC_BOUNDARY_WALL;
@@ -124,6 +151,8 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
     return -1;
   }
   if (P > 1) msc_lbm_sub_set_window(m->local, m->z0, periodic ? nz : 0);
+  m->nx = lat->n[0];
+  m->ny = lat->n[1];
   m->plane = (size_t)lat->n[0] * (size_t)lat->n[1];
   m->plane_pad = ((size_t)lat->n[0] + 2) * ((size_t)lat->n[1] + 2);
   m->nlocal = m->plane * (size_t)m->nz_local;
@@ -131,9 +160,12 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
   size_t cells = 0;
   msc_lbm_sub_dist(m->local, 0, &q, &cells);
   msc_lbm_sub_dist(m->local, 1, &qp, &cells);
-  /* one message per side: g (depth_g planes), h (depth_h), phi (depth_h padded planes, only while fresh) */
-  m->buf_len = ((size_t)q * (size_t)m->depth_g + (size_t)qp * (size_t)m->depth_h) * m->plane +
-               (size_t)m->depth_h * m->plane_pad;
+  for (int which = 0; which < 2; which++)
+    for (int s = 0; s < 2; s++)
+      m->npops[which][s] = msc_lbm_sub_pops_ez(m->local, which, s ? 1 : -1, m->pops[which][s]);
+  /* the largest message: every population of 2 planes (the record's force sums, the refill of uncovered
+   * cells) and G padded planes of phi */
+  m->buf_len = 2 * (size_t)(q + qp) * m->plane + (size_t)G * m->plane_pad;
   bool fail = false;
   if (P > 1)
     for (int i = 0; i < 2; i++) {
@@ -149,83 +181,250 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
     mpi_destroy((msc_backend *)m);
     return -1;
   }
+  m->stats.ghost_planes = G;
+  m->stats.depth_phi = m->depth_phi;
   *out = (msc_backend *)m;
   return 0;
 }
 
-/* ---- halo exchange of the ghost planes ---- */
+/* ---- the exchange of planes between the two neighbours ---- */
 
-/* Copies `depth` planes starting at local plane z of every population (and phi) between the window and buf;
- * to_buf packs, else unpacks. Returns the doubles moved. */
-static size_t planes_copy(mpi_backend *m, int zg, int zh, bool with_phi, double *buf, bool to_buf) {
+/* What one exchange carries, the same on both sides of every face. */
+typedef struct xspec {
+  int dist_depth;  /* planes of g (and h) next to the face */
+  bool with_h;     /* h too */
+  bool all_pops;   /* every population, else only those that cross toward the receiver */
+  int phi_depth;   /* planes of phi */
+  bool phi_padded; /* whole padded planes (with their x and y halo), else the nx ny cells */
+} xspec;
+
+/* the first of the d planes a face sends from (ghost false) or receives into (ghost true); side 0 is the
+ * lower face, 1 the upper one */
+static int face_planes(const mpi_backend *m, int side, bool ghost, int d) {
+  if (side == 0) return ghost ? m->own_lo - d : m->own_lo;
+  return ghost ? m->own_hi : m->own_hi - d;
+}
+
+/* Copies the planes of one face between the window and buf (to_buf packs, else unpacks; buf NULL only
+ * counts). Returns the doubles moved. Populations sent up (and received from below) have e_z = +1. */
+static size_t face_copy(mpi_backend *m, const xspec *s, int side, bool ghost, double *buf, bool to_buf) {
   size_t at = 0;
-  for (int which = 0; which < 2; which++) {
+  const int up = (side == 1) != ghost;
+  for (int which = 0; which < (s->with_h ? 2 : 1) && s->dist_depth > 0; which++) {
     int q = 0;
     size_t n = 0;
     double *f = msc_lbm_sub_dist(m->local, which, &q, &n);
-    const int depth = which == 0 ? m->depth_g : m->depth_h;
-    const int z = which == 0 ? zg : zh;
     if (!f) continue;
-    const size_t len = (size_t)depth * m->plane;
-    for (int a = 0; a < q; a++) {
+    const int z = face_planes(m, side, ghost, s->dist_depth);
+    const size_t len = (size_t)s->dist_depth * m->plane;
+    const int np = s->all_pops ? q : m->npops[which][up];
+    for (int k = 0; k < np; k++) {
+      const int a = s->all_pops ? k : m->pops[which][up][k];
       double *p = f + (size_t)a * n + (size_t)z * m->plane;
-      if (to_buf)
-        memcpy(buf + at, p, len * sizeof(double));
-      else
-        memcpy(p, buf + at, len * sizeof(double));
+      if (buf) {
+        if (to_buf)
+          memcpy(buf + at, p, len * sizeof(double));
+        else
+          memcpy(p, buf + at, len * sizeof(double));
+      }
       at += len;
     }
   }
-  if (with_phi) {
+  if (s->phi_depth > 0 && m->two_phase) {
     double *phi = msc_lbm_sub_phi(m->local);
-    const size_t len = (size_t)m->depth_h * m->plane_pad;
-    double *p = phi + (size_t)(zh + 1) * m->plane_pad;
-    if (to_buf)
-      memcpy(buf + at, p, len * sizeof(double));
-    else
-      memcpy(p, buf + at, len * sizeof(double));
-    at += len;
+    const int z = face_planes(m, side, ghost, s->phi_depth);
+    if (s->phi_padded) {
+      const size_t len = (size_t)s->phi_depth * m->plane_pad;
+      double *p = phi + (size_t)(z + 1) * m->plane_pad;
+      if (buf) {
+        if (to_buf)
+          memcpy(buf + at, p, len * sizeof(double));
+        else
+          memcpy(p, buf + at, len * sizeof(double));
+      }
+      at += len;
+    } else {
+      const size_t row = (size_t)m->nx + 2;
+      for (int zz = z; zz < z + s->phi_depth; zz++)
+        for (int y = 0; y < m->ny; y++) {
+          double *p = phi + (size_t)(zz + 1) * m->plane_pad + (size_t)(y + 1) * row + 1;
+          if (buf) {
+            if (to_buf)
+              memcpy(buf + at, p, (size_t)m->nx * sizeof(double));
+            else
+              memcpy(p, buf + at, (size_t)m->nx * sizeof(double));
+          }
+          at += (size_t)m->nx;
+        }
+    }
   }
   return at;
 }
 
 enum { TAG_UP = 71, TAG_DOWN = 72 };
 
-/* Overwrites the ghost planes with the neighbours' owned planes: g to depth_g, h to depth_h, and phi to
- * depth_h when the window's phi is fresh (so that a following step reads what one rank would). */
-static int exchange(mpi_backend *m, msc_error *err) {
-  if (m->halo_fresh || m->size == 1) {
-    m->halo_fresh = true;
-    return 0;
-  }
-  const bool with_phi = msc_lbm_sub_phi_fresh(m->local);
+/* An exchange in flight. */
+typedef struct xfer {
+  xspec spec;
   MPI_Request req[4];
-  int nreq = 0, rc = MPI_SUCCESS;
-  size_t len = 0;
-  /* receive first: from lower into the planes below own_lo, from upper into those from own_hi */
+  int n;
+} xfer;
+
+/* Posts the receives, packs and posts the sends (one message per face). */
+static int xfer_begin(mpi_backend *m, const xspec *s, xfer *x, msc_error *err) {
+  x->spec = *s;
+  x->n = 0;
+  int rc = MPI_SUCCESS;
+  const size_t len = face_copy(m, s, 0, false, NULL, true);
+  if (len > m->buf_len || len > (size_t)INT32_MAX)
+    return msc_error_set(err, "", "mpi backend: a halo message of %zu values does not fit its buffer", len);
+  if (m->lower >= 0)
+    rc |= MPI_Irecv(m->recv[0], (int)len, MPI_DOUBLE, m->lower, TAG_UP, m->comm, &x->req[x->n++]);
+  if (m->upper >= 0)
+    rc |= MPI_Irecv(m->recv[1], (int)len, MPI_DOUBLE, m->upper, TAG_DOWN, m->comm, &x->req[x->n++]);
   if (m->lower >= 0) {
-    len = planes_copy(m, m->own_lo - m->depth_g, m->own_lo - m->depth_h, with_phi, m->recv[0], true);
-    rc |= MPI_Irecv(m->recv[0], (int)len, MPI_DOUBLE, m->lower, TAG_UP, m->comm, &req[nreq++]);
+    face_copy(m, s, 0, false, m->send[0], true);
+    rc |= MPI_Isend(m->send[0], (int)len, MPI_DOUBLE, m->lower, TAG_DOWN, m->comm, &x->req[x->n++]);
+    m->bytes_this_step += len * sizeof(double);
   }
   if (m->upper >= 0) {
-    len = planes_copy(m, m->own_hi, m->own_hi, with_phi, m->recv[1], true);
-    rc |= MPI_Irecv(m->recv[1], (int)len, MPI_DOUBLE, m->upper, TAG_DOWN, m->comm, &req[nreq++]);
-  }
-  if (m->lower >= 0) {
-    len = planes_copy(m, m->own_lo, m->own_lo, with_phi, m->send[0], true);
-    rc |= MPI_Isend(m->send[0], (int)len, MPI_DOUBLE, m->lower, TAG_DOWN, m->comm, &req[nreq++]);
-  }
-  if (m->upper >= 0) {
-    len = planes_copy(m, m->own_hi - m->depth_g, m->own_hi - m->depth_h, with_phi, m->send[1], true);
-    rc |= MPI_Isend(m->send[1], (int)len, MPI_DOUBLE, m->upper, TAG_UP, m->comm, &req[nreq++]);
+    face_copy(m, s, 1, false, m->send[1], true);
+    rc |= MPI_Isend(m->send[1], (int)len, MPI_DOUBLE, m->upper, TAG_UP, m->comm, &x->req[x->n++]);
+    m->bytes_this_step += len * sizeof(double);
   }
   if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Isend/Irecv", rc);
-  rc = MPI_Waitall(nreq, req, MPI_STATUSES_IGNORE);
+  return 0;
+}
+
+/* Lets Open MPI move the messages while the caller computes (large messages move only inside MPI calls). */
+static void xfer_poll(xfer *x) {
+  if (!x || x->n == 0) return;
+  int done = 0;
+  MPI_Testall(x->n, x->req, &done, MPI_STATUSES_IGNORE);
+}
+
+static int xfer_end(mpi_backend *m, xfer *x, msc_error *err) {
+  const double t0 = MPI_Wtime();
+  const int rc = MPI_Waitall(x->n, x->req, MPI_STATUSES_IGNORE);
+  m->wait_this_step += MPI_Wtime() - t0;
   if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Waitall", rc);
-  if (m->lower >= 0)
-    planes_copy(m, m->own_lo - m->depth_g, m->own_lo - m->depth_h, with_phi, m->recv[0], false);
-  if (m->upper >= 0) planes_copy(m, m->own_hi, m->own_hi, with_phi, m->recv[1], false);
-  m->halo_fresh = true;
+  if (m->lower >= 0) face_copy(m, &x->spec, 0, true, m->recv[0], false);
+  if (m->upper >= 0) face_copy(m, &x->spec, 1, true, m->recv[1], false);
+  x->n = 0;
+  return 0;
+}
+
+static int exchange(mpi_backend *m, const xspec *s, msc_error *err) {
+  xfer x;
+  if (xfer_begin(m, s, &x, err)) return -1;
+  return xfer_end(m, &x, err);
+}
+
+/* the exchanges of the step: the crossing populations of g and h next to each face, and phi */
+static const xspec X_DIST = {1, true, false, 0, false};
+static xspec x_phi(const mpi_backend *m) {
+  const xspec s = {0, false, false, m->depth_phi, false};
+  return s;
+}
+
+/* Gathers (gather true) or sweeps planes [z_lo, z_hi) in chunks, polling the exchange in flight. */
+static void planes_chunked(mpi_backend *m, int z_lo, int z_hi, bool gather, xfer *x) {
+  for (int z = z_lo; z < z_hi; z += MSC_MPI_CHUNK_PLANES) {
+    const int e = z + MSC_MPI_CHUNK_PLANES < z_hi ? z + MSC_MPI_CHUNK_PLANES : z_hi;
+    if (gather)
+      msc_lbm_sub_gather(m->local, z, e);
+    else
+      msc_lbm_sub_sweep(m->local, z, e);
+    xfer_poll(x);
+  }
+}
+
+/* The owned planes that read no neighbour's data of the exchange in flight: one plane in from each face
+ * that has a neighbour (the pull and phi stencils reach one plane). */
+static void interior(const mpi_backend *m, int f_lo, int f_hi, int *a, int *b) {
+  *a = f_lo + (m->lower >= 0 || f_lo > m->own_lo ? 1 : 0);
+  *b = f_hi - (m->upper >= 0 || f_hi < m->own_hi ? 1 : 0);
+  if (*b <= *a) *a = *b = m->own_lo;
+}
+
+/* Phase 1 of the step: the crossing populations travel while the interior gathers phi; the rim follows.
+ * Then phase 2 starts: phi travels (x returns it in flight). One fluid: only the populations. */
+static int begin_phases(mpi_backend *m, xfer *x, msc_error *err) {
+  xfer xd = {.n = 0};
+  const bool send_dist = !m->dist_ok;
+  if (send_dist && xfer_begin(m, &X_DIST, &xd, err)) return -1;
+  if (!m->two_phase) {
+    *x = xd; /* one fluid: the interior sweep overlaps the populations */
+    return 0;
+  }
+  int a, b;
+  interior(m, m->own_lo, m->own_hi, &a, &b);
+  planes_chunked(m, a, b, true, send_dist ? &xd : NULL);
+  if (send_dist && xfer_end(m, &xd, err)) return -1;
+  m->dist_ok = true;
+  msc_lbm_sub_gather(m->local, m->own_lo, a);
+  msc_lbm_sub_gather(m->local, b, m->own_hi);
+  const xspec sp = x_phi(m);
+  return xfer_begin(m, &sp, x, err);
+}
+
+/* phi current on the owned planes and depth_phi beyond, with the wetting ghosts of the current solids */
+static int ensure_phi(mpi_backend *m, msc_error *err) {
+  if (!m->two_phase) {
+    if (!m->dist_ok && exchange(m, &X_DIST, err)) return -1;
+    m->dist_ok = true;
+    return 0;
+  }
+  if (!m->phi_ok) {
+    xfer x;
+    if (begin_phases(m, &x, err) || xfer_end(m, &x, err)) return -1;
+    m->phi_ok = true;
+  } else if (!m->dist_ok) {
+    if (exchange(m, &X_DIST, err)) return -1;
+    m->dist_ok = true;
+  }
+  msc_lbm_sub_fill_ghosts(m->local);
+  msc_lbm_sub_set_phi_fresh(m->local);
+  return 0;
+}
+
+static int step_once(mpi_backend *m, msc_error *err) {
+  const double t0 = MPI_Wtime();
+  m->bytes_this_step = 0;
+  m->wait_this_step = 0;
+  if (m->phi_ok || (!m->two_phase && m->dist_ok)) {
+    /* a reduce or fetch came first: everything the step reads is here */
+    if (ensure_phi(m, err)) return -1;
+    msc_lbm_sub_sweep(m->local, m->own_lo, m->own_hi);
+  } else {
+    xfer x;
+    if (begin_phases(m, &x, err)) return -1;
+    int a, b;
+    if (m->two_phase) {
+      /* the ghosts of the planes whose probes read owned phi are final now; the rest are filled again */
+      msc_lbm_sub_fill_ghosts(m->local);
+      interior(m, m->f_lo, m->f_hi, &a, &b);
+    } else {
+      interior(m, m->own_lo, m->own_hi, &a, &b);
+    }
+    planes_chunked(m, a, b, false, &x);
+    if (x.n && xfer_end(m, &x, err)) return -1;
+    m->dist_ok = true;
+    if (m->two_phase) {
+      m->phi_ok = true;
+      msc_lbm_sub_fill_ghosts(m->local);
+      msc_lbm_sub_set_phi_fresh(m->local);
+    }
+    msc_lbm_sub_sweep(m->local, m->own_lo, a);
+    msc_lbm_sub_sweep(m->local, b, m->own_hi);
+  }
+  msc_lbm_sub_flip(m->local);
+  m->dist_ok = m->phi_ok = false;
+  m->stats.bytes_sent_step = m->bytes_this_step;
+  m->stats.bytes_sent_total += m->bytes_this_step;
+  m->stats.wait_seconds += m->wait_this_step;
+  m->stats.step_seconds += MPI_Wtime() - t0;
+  m->stats.steps++;
   return 0;
 }
 
@@ -247,24 +446,58 @@ static int chain_end(mpi_backend *m, double *v, int n, msc_error *err) {
 
 /* ---- the backend table ---- */
 
+/* After set_solids: how deep phi must come from the neighbours (the largest reach of any rank, so both sides
+ * of a face agree), and which owned planes read owned phi only. */
+static int plan_phi_depth(mpi_backend *m, msc_error *err) {
+  if (!m->two_phase) return 0;
+  int below = 0, above = 0;
+  msc_lbm_sub_ghost_reach(m->local, m->own_lo, m->own_hi, 1, &below, &above);
+  int need = 1; /* the gradient, Laplacian and link stencils read one plane */
+  if (m->lower >= 0 && below > need) need = below;
+  if (m->upper >= 0 && above > need) need = above;
+  int all = need;
+  const int rc = MPI_Allreduce(&need, &all, 1, MPI_INT, MPI_MAX, m->comm);
+  if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Allreduce", rc);
+  if (all > m->ghost_planes)
+    return msc_error_set(err, "",
+                         "mpi backend: the wetting ghosts next to a slab face read phi %d planes beyond it, "
+                         "more than the %d ghost planes a window stores (spheres below ~3 cells radius)",
+                         all, m->ghost_planes);
+  if (all != m->depth_phi) m->phi_ok = false;
+  m->depth_phi = all;
+  m->stats.depth_phi = all;
+  msc_lbm_sub_local_planes(m->local, m->own_lo, m->own_hi, &m->f_lo, &m->f_hi);
+  return 0;
+}
+
 static int mpi_set_solids(msc_backend *bb, const msc_solids *solids, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.set_solids(m->local, solids, err);
-  /* refill of uncovered cells reads the neighbours' current populations */
-  if (exchange(m, err)) return -1;
+  /* the refill of uncovered cells and the booking of covered ones read (and write) every population of the
+   * cells next to them, and the booking reads the room left in their neighbours: the 2 planes beyond each
+   * face must hold the owners' current values. (Exact only while no covered cell hands on a leftover: the
+   * booking runs in z order along the covering shell and spreads leftovers over the whole lattice, which a
+   * window cannot see; docs/scale-out.md section 10.) */
+  const xspec full = {2, true, true, 0, false};
+  if (exchange(m, &full, err)) return -1;
   /* the window knows where it sits (msc_lbm_sub_set_window): the solids go in as the scene has them */
   const int rc = msc_backend_cpu.set_solids(m->local, solids, err);
   if (rc == 0) msc_lbm_sub_keep_links(m->local, m->own_lo, m->own_hi);
   m->ns_global = solids ? solids->n_spheres : 0;
-  m->halo_fresh = false;
   if (agree(m, rc, err)) return -1;
   /* a moved solid that covered or uncovered a cell anywhere makes phi stale on one rank (boundary.c): so it
-   * is stale everywhere, as on one rank, and every rank agrees whether phi travels with the next exchange */
-  int fresh = msc_lbm_sub_phi_fresh(m->local), all_fresh = 0;
+   * is stale everywhere, as on one rank; the ghost-plane cells the window refilled from planes it does not
+   * hold are sent again by their owners before the next step */
+  int fresh = msc_lbm_sub_phi_fresh(m->local) || !m->two_phase, all_fresh = 0;
   const int mrc = MPI_Allreduce(&fresh, &all_fresh, 1, MPI_INT, MPI_LAND, m->comm);
   if (mrc != MPI_SUCCESS) return mpi_fail(err, "MPI_Allreduce", mrc);
-  if (!all_fresh) msc_lbm_sub_touch(m->local);
-  return 0;
+  if (!all_fresh) {
+    msc_lbm_sub_touch(m->local);
+    m->phi_ok = m->dist_ok = false;
+  }
+  /* (a single-phase window never marks phi: refilled cells are found again by a full dist exchange) */
+  if (!m->two_phase) m->dist_ok = false;
+  return plan_phi_depth(m, err);
 }
 
 static int global_plane(const mpi_backend *m, int local_z) {
@@ -301,7 +534,9 @@ static int mpi_init_fields(msc_backend *bb, const double *phi, const double *pre
   msc_lbm_sub_phi_sum(m->local, m->own_lo, m->own_hi, &v[0], &v[1]);
   if (chain_end(m, v, 2, err)) return -1;
   msc_lbm_sub_set_rho_ref(m->local, v[0], v[1]);
-  m->halo_fresh = false;
+  /* the window's planes near its far ends took equilibria from a phi gradient the window cannot compute
+   * exactly (wetting ghosts beyond it): the owners send theirs before the first step */
+  m->dist_ok = m->phi_ok = false;
   return 0;
 }
 
@@ -309,11 +544,8 @@ static int mpi_step(msc_backend *bb, long n, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.step(m->local, n, err);
   if (n < 0) return msc_error_set(err, "", "step: negative step count %ld", n);
-  for (long i = 0; i < n; i++) {
-    if (exchange(m, err)) return -1;
-    if (msc_backend_cpu.step(m->local, 1, err)) return -1;
-    m->halo_fresh = false;
-  }
+  for (long i = 0; i < n; i++)
+    if (step_once(m, err)) return -1;
   return 0;
 }
 
@@ -323,8 +555,7 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
   if (!m->plan.phase_field)
     return msc_error_set(err, "", "change_volume needs two fluids (the plan has no phase field)");
   if (!isfinite(dvolume)) return msc_error_set(err, "", "change_volume: volume %g is not finite", dvolume);
-  if (exchange(m, err)) return -1;
-  msc_lbm_sub_phi_update(m->local);
+  if (ensure_phi(m, err)) return -1;
   /* volume.c, with each sum chained over the ranks */
   double done = 0;
   for (int pass = 0; pass < 3; pass++) {
@@ -348,7 +579,8 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
   if (chain_end(m, v, 2, err)) return -1;
   if (v[1] > 0) msc_lbm_sub_set_rho_ref(m->local, v[0], v[1]);
   msc_lbm_sub_touch(m->local);
-  m->halo_fresh = false;
+  /* h changed on owned cells next to the faces too */
+  m->dist_ok = m->phi_ok = false;
   if (applied) *applied = done;
   return 0;
 }
@@ -356,8 +588,7 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
 static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.reduce(m->local, out, err);
-  if (exchange(m, err)) return -1;
-  msc_lbm_sub_phi_update(m->local);
+  if (ensure_phi(m, err)) return -1;
   /* the cell sums, chained: rank 0 starts, each rank continues in z order */
   double v[7];
   msc_reduction r;
@@ -382,6 +613,11 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   /* forces: each rank's owned links (msc_lbm_sub_keep_links), summed over ranks in rank order */
   const int ns = m->ns_global;
   if (!out->force || ns == 0) return 0;
+  /* the link terms are extrapolated from x_f - e_a, one plane beyond the face: its moments pull g from
+   * 2 planes out, its phi stencil reads phi (wetting ghosts included) 2 planes out, as their owners have them
+   */
+  const xspec links = {2, false, true, 2, true};
+  if (exchange(m, &links, err)) return -1;
   msc_reduction fr;
   memset(&fr, 0, sizeof fr);
   fr.force = out->force;
@@ -397,7 +633,7 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
 static int mpi_fetch_field(msc_backend *bb, msc_field_bits which, double *host, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.fetch_field(m->local, which, host, err);
-  if (exchange(m, err)) return -1;
+  if (ensure_phi(m, err)) return -1;
   const int rc = msc_backend_cpu.fetch_field(m->local, which, m->field, err);
   if (agree(m, rc, err)) return -1;
   const int ncomp = which == MSC_FIELD_VELOCITY ? 3 : 1;
@@ -416,18 +652,89 @@ static int mpi_fetch_field(msc_backend *bb, msc_field_bits which, double *host, 
   return grc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Allgatherv", grc);
 }
 
+/* Checkpoint blob of one rank: which slab of which decomposition, then the window's own blob (its
+ * populations, padded phi, step and rho_ref over every plane it holds). Restart needs the same rank count. */
+typedef struct mpi_blob_header {
+  char magic[8];
+  int64_t ranks, rank, nz, lo, hi, ghost_planes;
+  int64_t window_size;
+} mpi_blob_header;
+
 static int mpi_save_state(msc_backend *bb, void **blob, size_t *size, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.save_state(m->local, blob, size, err);
-  return msc_error_set(err, "", "checkpoints of a run over %d ranks are not built yet (docs/scale-out.md 7)",
-                       m->size);
+  void *w = NULL;
+  size_t wsize = 0;
+  char *p = NULL;
+  int rc = msc_backend_cpu.save_state(m->local, &w, &wsize, err);
+  if (rc == 0 && !(p = malloc(sizeof(mpi_blob_header) + wsize)))
+    rc = msc_error_set(err, "", "save_state: out of memory for %zu bytes", wsize);
+  if (rc == 0) {
+    const mpi_blob_header h = {{'M', 'S', 'C', 'M', 'P', 'I', '1', 0},
+                               m->size,
+                               m->rank,
+                               m->nz_global,
+                               m->lo,
+                               m->hi,
+                               m->ghost_planes,
+                               (int64_t)wsize};
+    memcpy(p, &h, sizeof h);
+    memcpy(p + sizeof h, w, wsize);
+    *blob = p;
+    *size = sizeof h + wsize;
+  }
+  free(w);
+  if (agree(m, rc, err)) {
+    free(rc == 0 ? p : NULL);
+    if (rc == 0) *blob = NULL;
+    return -1;
+  }
+  return 0;
 }
 
 static int mpi_load_state(msc_backend *bb, const void *blob, size_t size, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.load_state(m->local, blob, size, err);
-  return msc_error_set(err, "", "checkpoints of a run over %d ranks are not built yet (docs/scale-out.md 7)",
-                       m->size);
+  mpi_blob_header h;
+  int rc = 0;
+  if (size < sizeof h || memcmp(blob, "MSCMPI1", 8) != 0) {
+    rc = msc_error_set(err, "", "load_state: rank %d's checkpoint was not written by a run over ranks",
+                       m->rank);
+  } else {
+    memcpy(&h, blob, sizeof h);
+    if (h.ranks != m->size || h.rank != m->rank || h.nz != m->nz_global || h.lo != m->lo || h.hi != m->hi ||
+        h.ghost_planes != m->ghost_planes || (size_t)h.window_size != size - sizeof h)
+      rc = msc_error_set(
+          err, "",
+          "load_state: the checkpoint of rank %d was written by rank %lld of %lld ranks (planes "
+          "%lld..%lld of %lld); this run has %d ranks (planes %d..%d of %d): restart on the same "
+          "rank count",
+          m->rank, (long long)h.rank, (long long)h.ranks, (long long)h.lo, (long long)h.hi, (long long)h.nz,
+          m->size, m->lo, m->hi, m->nz_global);
+    else
+      rc = msc_backend_cpu.load_state(m->local, (const char *)blob + sizeof h, size - sizeof h, err);
+  }
+  if (agree(m, rc, err)) return -1;
+  /* every rank's file must be of the same step: a set torn by a crash between the ranks' writes is refused */
+  long long step = msc_lbm_sub_step(m->local), lo = step, hi = step;
+  int mrc = MPI_Allreduce(&step, &lo, 1, MPI_LONG_LONG, MPI_MIN, m->comm);
+  if (mrc == MPI_SUCCESS) mrc = MPI_Allreduce(&step, &hi, 1, MPI_LONG_LONG, MPI_MAX, m->comm);
+  if (mrc != MPI_SUCCESS) return mpi_fail(err, "MPI_Allreduce", mrc);
+  if (lo != hi)
+    return msc_error_set(
+        err, "",
+        "load_state: the ranks' checkpoints are of different steps (%lld .. %lld): the set was "
+        "torn by a crash while it was written",
+        lo, hi);
+  m->dist_ok = m->phi_ok = false;
+  return 0;
+}
+
+int msc_backend_mpi_halo_stats(const msc_backend *b, msc_mpi_halo_stats *out) {
+  memset(out, 0, sizeof *out);
+  if (!b) return -1;
+  *out = ((const mpi_backend *)b)->stats;
+  return 0;
 }
 
 const msc_backend_ops msc_backend_mpi_cpu = {

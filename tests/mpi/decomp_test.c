@@ -259,7 +259,52 @@ static void from_plan_and_describe(void) {
   CHECK(msc_decomp_make(&huge, &hd, &err) != 0, "too many ranks refused");
 }
 
+/* what meniscus-mpi runs (msc_decomp_request_cpu_ranks): z slabs, the window storage of
+ * engine/mpi/backend_mpi.c; the halo equals the bytes tests/mpi/backend_test.c measures the backend sending
+ * (moving-sphere, 32 x 24) */
+static void cpu_ranks_request(void) {
+  msc_lattice_params lat;
+  memset(&lat, 0, sizeof lat);
+  lat.n[0] = 32, lat.n[1] = 24, lat.n[2] = 24;
+  for (int a = 0; a < 3; a++) lat.boundary[a] = MSC_BOUNDARY_PERIODIC;
+  msc_plan plan;
+  memset(&plan, 0, sizeof plan);
+  plan.lattice = plan.phase_field = plan.solids = true;
+  plan.q_hydro = 19, plan.q_phase = 7;
+  plan.bytes_per_cell = 426;
+  plan.snapshot_fields = MSC_FIELD_PHI | MSC_FIELD_VELOCITY;
+  msc_decomp_request r;
+  msc_decomp_request_from_plan(&lat, &plan, 4, &r);
+  msc_decomp_request_cpu_ranks(&plan, &r);
+  msc_decomp d;
+  msc_error err;
+  CHECK(msc_decomp_make(&r, &d, &err) == 0, "cpu ranks: %s", err.message);
+  CHECK(d.parts[2] == 4 && d.pad == MSC_DECOMP_WINDOW_PLANES && r.halo_phi == 2, "z slabs, pad %d, phi %d",
+        d.pad, r.halo_phi);
+  msc_subdomain s;
+  msc_decomp_subdomain(&d, 1, &s);
+  const size_t plane = 32 * 24, window = plane * (6 + 2 * MSC_DECOMP_WINDOW_PLANES);
+  CHECK(s.halo_bytes == 2 * plane * 8 * (5 + 1 + 2), "halo %zu B/step", s.halo_bytes);
+  const size_t staging = 4 * 8 * (2 * 26 * plane + MSC_DECOMP_WINDOW_PLANES * 34 * 26);
+  const size_t replicated = (8 + 8 + 4 + 1 + 8 + 24) * plane * 24;
+  CHECK(s.memory_bytes == window * 426 + staging + 24 * window + replicated, "memory %zu", s.memory_bytes);
+  /* without solids phi travels 1 plane deep; 7 ranks give slabs of 3 planes, fewer than the window's 4 */
+  plan.solids = false;
+  msc_decomp_request_from_plan(&lat, &plan, 7, &r);
+  msc_decomp_request_cpu_ranks(&plan, &r);
+  CHECK(r.halo_phi == 1, "phi depth without solids %d", r.halo_phi);
+  CHECK(msc_decomp_make(&r, &d, &err) != 0, "3-plane slabs refused");
+  char buf[4096];
+  msc_decomp_request_from_plan(&lat, &plan, 2, &r);
+  msc_decomp_request_cpu_ranks(&plan, &r);
+  CHECK(msc_decomp_make(&r, &d, &err) == 0, "2 ranks: %s", err.message);
+  msc_decomp_describe(&d, buf, sizeof buf);
+  printf("%s", buf);
+  CHECK(strstr(buf, "CPU backend over ranks") != NULL, "storage described");
+}
+
 int main(void) {
+  cpu_ranks_request();
   one_rank();
   uneven_slabs();
   pencils();

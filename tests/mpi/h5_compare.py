@@ -1,12 +1,13 @@
 #!/usr/bin/python3
 """Compares two results files dataset by dataset (docs/scale-out.md section 9).
 
-usage: h5_compare.py REFERENCE.h5 OTHER.h5 [--rel BOUND] [--skip NAME ...]
+usage: h5_compare.py REFERENCE.h5 OTHER.h5 [--rel BOUND] [--sums NAME[=BOUND] ...] [--skip NAME ...]
 
 Every dataset and attribute of REFERENCE must be in OTHER with the same shape and type. Values must be
 identical, except in the datasets named by --sums (series columns that are sums over cells or links, whose
 order of addition changes with the rank count): those must agree within --rel times the largest magnitude
-of the column. The MLUPS column and the creation time are skipped.
+of the column (NAME=BOUND: that column's own bound, for values derived from such sums). The MLUPS column
+and the creation time are skipped.
 Prints one line per dataset that differs and exits 1 if any does.
 """
 import sys
@@ -62,7 +63,7 @@ def main(argv):
                     full = f"{n}/{col}"
                     if skipped(full) or skipped(col):
                         continue
-                    r = cmp(full, va[col], vb[col], rel if any(s == col or s in full for s in sums) else 0.0)
+                    r = cmp(full, va[col], vb[col], bound(sums, rel, lambda s: s == col or s in full))
                     if r is None:
                         identical += 1
                     elif r == "within":
@@ -70,7 +71,7 @@ def main(argv):
                     else:
                         bad.append(r)
                 continue
-            r = cmp(n, va, vb, rel if any(s in n for s in sums) else 0.0)
+            r = cmp(n, va, vb, bound(sums, rel, lambda s: s in n))
             if r is None:
                 identical += 1
             elif r == "within":
@@ -82,6 +83,15 @@ def main(argv):
     print(f"{ref} vs {other}: {compared} datasets, {identical} identical, {within} within the sum bound, "
           f"{len(bad)} differ")
     return 1 if bad else 0
+
+
+def bound(sums, rel, matches):
+    """The bound of the first --sums entry that matches (its own after '=', else --rel); 0: must be identical."""
+    for s in sums:
+        name, _, own = s.partition("=")
+        if matches(name):
+            return float(own) if own else rel
+    return 0.0
 
 
 def cmp(name, va, vb, rel):

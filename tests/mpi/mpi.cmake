@@ -36,6 +36,25 @@ if(TARGET meniscus_mpi)
   msc_mpi_test(NAME mpi_halo SOURCES ${CMAKE_CURRENT_LIST_DIR}/halo_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_stream SOURCES ${CMAKE_CURRENT_LIST_DIR}/stream_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_collect SOURCES ${CMAKE_CURRENT_LIST_DIR}/collect_test.c RANKS 1 2 4 TIMEOUT 120)
+  # The CPU backend over ranks against the CPU backend on the whole lattice, scene by scene (periodic and wall
+  # z faces, wetting ghosts cut by the slab faces, moving solids, volume change, one fluid): fields identical,
+  # forces within 1e-11, and the bytes of the minimal exchange per step (tests/mpi/backend_test.c)
+  msc_mpi_test(NAME mpi_backend SOURCES ${CMAKE_CURRENT_LIST_DIR}/backend_test.c RANKS 1 2 4 TIMEOUT 300)
+  # not a test: wall time per step and the share spent waiting for the halo (bench/RESULTS.md)
+  add_executable(mpi_backend_bench ${CMAKE_CURRENT_LIST_DIR}/backend_bench.c)
+  target_include_directories(mpi_backend_bench PRIVATE ${CMAKE_CURRENT_LIST_DIR}/../common)
+  target_link_libraries(mpi_backend_bench PRIVATE meniscus_mpi meniscus_engine)
+  # The moving sphere (re-solidings every 10 steps) over 2 and 4 ranks: known defect since the booking of
+  # covered cells hands leftovers on in z order and spreads them over the whole lattice (boundary.c, this
+  # session), which a rank's window cannot reproduce (docs/stability.md "Owed")
+  foreach(np 2 4)
+    add_test(NAME mpi_backend_moving_np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MSC_MPIEXEC_EXTRA} ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:mpi_backend> ${MPIEXEC_POSTFLAGS} --moving)
+    set_tests_properties(mpi_backend_moving_np${np} PROPERTIES LABELS "mpi;known_defect" TIMEOUT 300
+                         PROCESSORS ${np} SKIP_RETURN_CODE 77
+                         ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+  endforeach()
 
   # One job over 1, 2 and 4 ranks against `meniscus run` (tests/mpi/ranks_identical.sh). Fields, cell sums
   # (added in a chain over the ranks in z order) and everything derived from them must be identical. Force and
@@ -47,14 +66,19 @@ if(TARGET meniscus_mpi)
       "MSC_MPIEXEC=${MPIEXEC_EXECUTABLE};MSC_MPIEXEC_EXTRA=${msc_mpiexec_extra}")
   add_test(NAME mpi_ranks_laplace_drop
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/laplace-drop.json)
+  # The equilibrium residual is per_ref max|F - F_prev| / max|F| (engine/protocol/stages.c): forces that
+  # agree within 1e-11 of the largest move it by at most per_ref (2 + r) 1e-11, with per_ref = 200 / 50
+  # steps a window and r <= 1: 1.2e-10 of its largest value (1, the first record's).
   add_test(NAME mpi_ranks_doublet
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/doublet.json
-                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque)
+                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque
+                   series/residual=1.2e-10)
   # A small wet assembly: 4 fixed grains cut by the slab boundaries, 3 bridges, a condensation increment (the
   # volume operator's sums are chained over the ranks too, so it adds exactly the single-rank volume).
   add_test(NAME mpi_ranks_wet_assembly
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/wet-assembly.json
-                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque)
+                   --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque
+                   series/residual=1.2e-10)
   # A free grain whose centre crosses the slab boundary at z = 12 (200 steps take it from z = 11 to 13.8 cells)
   # while it drives the fluid: the DEM runs on every rank from the summed forces, so the grain's trajectory
   # carries the force sums' rounding (<= 1e-11 of the largest force, above) into the bounce-back wall velocity,
@@ -63,6 +87,18 @@ if(TARGET meniscus_mpi)
   add_test(NAME mpi_ranks_moving_grain
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/moving-grain.json
                    --rel 1e-10 --sums fields grains series stages clusters stress)
+  # Checkpoints over ranks: stopped by SIGTERM and resumed on 2 and 4 ranks, bit-identical to an uninterrupted
+  # run of the same rank count (a free grain crossing the slab faces: DEM state, moving solids, phi); a set
+  # resumed on another rank count is refused (tests/mpi/ranks_checkpoint.sh)
+  add_test(NAME mpi_ranks_checkpoint
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_checkpoint.sh ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint.json)
+  # The same with a free grain crossing the slab faces (DEM state, moving solids): known defect, a resume of
+  # this spec is not bit-identical on one rank either (`meniscus run`; docs/stability.md "Owed")
+  add_test(NAME mpi_ranks_checkpoint_moving
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_checkpoint.sh
+                   ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint-moving.json)
+  set_tests_properties(mpi_ranks_checkpoint_moving PROPERTIES LABELS "mpi;known_defect" TIMEOUT 600 PROCESSORS 2
+                       SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
   # meniscusd runs a "ranks": 2 job through mpirun end to end, and cancels one (server/mpi_job.c)
   add_test(NAME mpi_daemon_ranks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_ranks.sh)
   # the same through sbatch on a private single-node Slurm (server/slurm_job.c): results equal to the mpirun
@@ -70,7 +106,8 @@ if(TARGET meniscus_mpi)
   # forgot ends failed; skipped (77) without Debian's slurmctld/slurmd/slurm-client or root
   add_test(NAME mpi_slurm_daemon COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/slurm_daemon.sh)
   set_tests_properties(mpi_ranks_laplace_drop mpi_ranks_doublet mpi_ranks_wet_assembly mpi_ranks_moving_grain
-                       mpi_daemon_ranks mpi_slurm_daemon
+                       mpi_ranks_checkpoint mpi_daemon_ranks mpi_slurm_daemon
                        PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
+  set_tests_properties(mpi_ranks_checkpoint PROPERTIES TIMEOUT 600) # 5 runs of 2 and 4 ranks, oversubscribed
 endif()

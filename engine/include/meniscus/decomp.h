@@ -27,6 +27,10 @@ extern "C" {
  * normal, trilinear) that reaches one layer further. */
 #define MSC_DECOMP_HALO_DIST 1
 #define MSC_DECOMP_HALO_PHI 2
+/* The CPU backend over ranks (engine/mpi/backend_mpi.c, z slabs) stores this many planes beyond each slab
+ * face that has a neighbour (the record's force sums read 2, phi comes as deep as the wetting ghosts need, 3
+ * at most for spheres of 1.5 cells and more), and no padding along x and y. */
+#define MSC_DECOMP_WINDOW_PLANES 4
 /* slabs thinner than this (cells) switch to pencils */
 #define MSC_DECOMP_MIN_THICKNESS 8
 #define MSC_DECOMP_MAX_RANKS 4096
@@ -48,6 +52,11 @@ typedef struct msc_decomp_request {
   size_t bytes_per_cell;    /* msc_plan.bytes_per_cell: every lattice buffer of the backend */
   int min_thickness;        /* slabs thinner than this switch to pencils */
   int parts[3];             /* forced ranks per axis (product = ranks); all 0: the planner chooses */
+  /* storage: 0 = the design's subdomain padded by `pad` layers on all six sides; > 0 = the CPU backend over
+   * ranks: this many planes beyond each face of a split axis that has a neighbour, none elsewhere, and its
+   * staging buffers (msc_decomp_request_cpu_ranks) */
+  int window_planes;
+  size_t replicated_bytes; /* bytes every rank holds whatever its box (the protocol's whole-lattice fields) */
 } msc_decomp_request;
 
 typedef struct msc_decomp {
@@ -71,14 +80,19 @@ typedef struct msc_subdomain {
   size_t halo_bytes_dist; /* bytes received from other ranks per step: the populations that cross */
   size_t halo_bytes_phi;  /* bytes of phi received from other ranks per step */
   size_t halo_bytes;      /* sum of the two (what is sent is the same by symmetry) */
-  size_t memory_bytes;    /* padded_cells * bytes_per_cell + send and receive staging buffers */
+  size_t memory_bytes;    /* stored cells * bytes_per_cell + staging buffers + replicated_bytes */
 } msc_subdomain;
 
 /* Defaults: one rank, periodic, D3Q19 + D3Q7, halo depths above, min_thickness 8, nothing forced. */
 void msc_decomp_request_init(msc_decomp_request *req);
-/* Request for a scene's lattice and plan (velocity sets, bytes per cell, which fields exist). */
+/* Request for a scene's lattice and plan (velocity sets, bytes per cell, which fields exist; phi 1 layer deep
+ * without solids, whose wetting ghosts need the second). */
 void msc_decomp_request_from_plan(const msc_lattice_params *lat, const msc_plan *plan, int ranks,
                                   msc_decomp_request *req);
+/* The request of what `meniscus-mpi` runs (the CPU backend over ranks): z slabs, the window storage
+ * (MSC_DECOMP_WINDOW_PLANES), and the whole-lattice fields the protocol holds on every rank (pressure, solid
+ * map, owner, solid distance, phi and the velocity when it is a snapshot field). */
+void msc_decomp_request_cpu_ranks(const msc_plan *plan, msc_decomp_request *req);
 
 /* Chooses the decomposition (or checks the forced one). Rule: one rank is the whole domain; else slabs
  * across the longest axis (ties: z, then y, then x, whose planes are contiguous in memory) when they are

@@ -2,11 +2,17 @@
  * one process per rank:
  *
  *   mpirun -np N meniscus-mpi SPEC.json -o RESULT.h5 [--threads T] [--events EVENTS.ndjson] [--quiet]
+ *                             [--checkpoint PATH [--checkpoint-every S] [--resume]]
  *
  * Rank 0 writes the results file (the same layout as one rank) and, with --events, one JSON line per log
  * line, progress, record (the keys of the daemon's records) and stage end, and a last line with how the run
  * ended, flushed as they come, for a caller that watches the run from outside (the daemon, server/mpi_job.c).
- * SIGTERM or SIGINT on rank 0 (mpirun forwards them) cancels the run at the next poll on every rank. */
+ * SIGTERM or SIGINT on rank 0 (mpirun forwards them) cancels the run at the next poll on every rank; with
+ * --checkpoint the first one writes a checkpoint on every rank at the end of the window and stops (exit 4,
+ * resumable with --resume on the same rank count), a second one cancels. Open MPI's mpirun kills the ranks
+ * odls_base_sigkill_timeout seconds (default 1) after it forwards SIGTERM, which may come before the window
+ * ends: SIGUSR1, which mpirun forwards and nothing else, asks for the same checkpoint-and-stop without that
+ * deadline (`kill -USR1 <mpirun pid>`). */
 #include <math.h>
 #include <mpi.h>
 #include <signal.h>
@@ -19,21 +25,31 @@
 
 #include "meniscus_api/spec.h"
 
-static volatile sig_atomic_t g_signals = 0;
+static volatile sig_atomic_t g_signals = 0, g_suspend = 0;
 
 static void on_signal(int sig) {
   (void)sig;
   g_signals++;
 }
 
+static void on_suspend(int sig) {
+  (void)sig;
+  g_suspend = 1;
+}
+
 typedef struct tool_state {
   FILE *events;
   bool quiet;
+  bool checkpointing;
 } tool_state;
 
 static msc_control tool_control(void *u) {
-  (void)u;
-  return g_signals ? MSC_CONTROL_CANCEL : MSC_CONTROL_CONTINUE;
+  const tool_state *st = u;
+  if (g_signals == 0 && g_suspend && st->checkpointing) return MSC_CONTROL_CHECKPOINT_AND_STOP;
+  if (g_signals == 0) return MSC_CONTROL_CONTINUE;
+  /* as `meniscus run`: the first signal checkpoints and stops when checkpoints are on */
+  if (g_signals == 1 && st->checkpointing) return MSC_CONTROL_CHECKPOINT_AND_STOP;
+  return MSC_CONTROL_CANCEL;
 }
 
 /* JSON string body: quotes, backslashes and control characters escaped */
@@ -187,7 +203,7 @@ static int run(int argc, char **argv, int rank) {
   msc_run_options opt;
   memset(&opt, 0, sizeof opt);
   opt.device_index = -1;
-  tool_state st = {NULL, false};
+  tool_state st = {NULL, false, false};
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     const bool has_value = i + 1 < argc;
@@ -199,6 +215,12 @@ static int run(int argc, char **argv, int rank) {
       events_path = argv[++i];
     } else if (strcmp(a, "--quiet") == 0) {
       st.quiet = true;
+    } else if (strcmp(a, "--checkpoint") == 0 && has_value) {
+      opt.checkpoint_path = argv[++i];
+    } else if (strcmp(a, "--checkpoint-every") == 0 && has_value) {
+      opt.checkpoint_every_s = atof(argv[++i]);
+    } else if (strcmp(a, "--resume") == 0) {
+      opt.resume = true;
     } else if (a[0] != '-' && !spec_path) {
       spec_path = a;
     } else {
@@ -209,9 +231,16 @@ static int run(int argc, char **argv, int rank) {
   if (!spec_path || !out_path) {
     if (rank == 0)
       fprintf(stderr, "usage: mpirun -np N meniscus-mpi SPEC.json -o RESULT.h5 [--threads T] "
-                      "[--events EVENTS.ndjson] [--quiet]\n");
+                      "[--events EVENTS.ndjson] [--quiet] [--checkpoint PATH [--checkpoint-every S] "
+                      "[--resume]]\n");
     return 2;
   }
+  if (opt.resume && !opt.checkpoint_path) {
+    if (rank == 0) fprintf(stderr, "meniscus-mpi: --resume needs --checkpoint PATH\n");
+    return 2;
+  }
+  if (opt.checkpoint_path && opt.checkpoint_every_s <= 0) opt.checkpoint_every_s = 300.0;
+  st.checkpointing = opt.checkpoint_path != NULL;
   msc_scene scene;
   msc_spec_errors errs;
   msc_spec_errors_clear(&errs);
@@ -252,9 +281,13 @@ static int run(int argc, char **argv, int rank) {
     } else {
       fprintf(stderr, "meniscus-mpi: run %s: %s%s%s\n", msc_run_status_name(status), err.path,
               err.path[0] ? ": " : "", err.message[0] ? err.message : "(no message)");
+      if (status == MSC_RUN_SUSPENDED)
+        fprintf(stderr, "meniscus-mpi: resume on the same rank count with --checkpoint %s --resume\n",
+                opt.checkpoint_path);
     }
   }
   if (status == MSC_RUN_CANCELLED) return 3;
+  if (rc == 0 && status == MSC_RUN_SUSPENDED) return 4; /* every rank wrote its checkpoint */
   return ok ? 0 : 1;
 }
 
@@ -267,6 +300,7 @@ int main(int argc, char **argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   signal(SIGINT, on_signal);
   signal(SIGTERM, on_signal);
+  signal(SIGUSR1, on_suspend);
   const int rc = run(argc, argv, rank);
   /* a failure seen by one rank alone (an I/O error of the writer) leaves the others in a collective:
    * take the whole job down rather than hang */
