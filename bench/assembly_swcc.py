@@ -21,6 +21,8 @@ names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["stages/name"
 st_sr = f["stages/saturation"][:] if "stages/saturation" in f else []
 st_s = f["stages/suction"][:] if "stages/suction" in f else []
 print("stage ends:", list(zip(names, [round(float(x), 4) for x in st_sr], [float(x) for x in st_s])))
+# chi = p_cap / s is meaningless where the suction is still ~0 (the first records after seeding): not plotted
+chi = [c if abs(x) > 0.01 * max(abs(suc)) else float("nan") for c, x in zip(chi, suc)]
 fig, ax = plt.subplots(1, 3, figsize=(13, 4))
 for a, y, lab in zip(ax, (suc, pc, chi), ("suction s (Pa)", "p_cap = tr(sigma_cap)/3 (Pa)", "Bishop chi = p_cap / s")):
     a.plot(sr, y, "o-", ms=3)

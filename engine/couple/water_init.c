@@ -38,6 +38,13 @@ static double wi_delta(const wi_geom *g, int axis, double a, double b) {
   return d;
 }
 
+bool msc_wall_in_lattice(const msc_scene *scene, int w) {
+  if (!scene->packing.enabled || !scene->packing.generated) return true;
+  for (int k = 0; k < 6; k++)
+    if (scene->packing.container_walls[k] == w) return false;
+  return true;
+}
+
 static uint8_t *wi_solid_map(const wi_geom *g, const msc_scene *scene, msc_error *err) {
   size_t n = (size_t)g->n[0] * g->n[1] * g->n[2];
   uint8_t *solid = calloc(n, 1);
@@ -80,7 +87,7 @@ static uint8_t *wi_solid_map(const wi_geom *g, const msc_scene *scene, msc_error
           for (int w = 0; w < scene->n_walls; w++) {
             const msc_wall *wl = &scene->walls[w];
             double s = wl->normal[0] * p[0] + wl->normal[1] * p[1] + wl->normal[2] * p[2] - wl->offset;
-            if (s < 0.0) {
+            if (s < 0.0 && msc_wall_in_lattice(scene, w)) {
               solid[wi_index(g, x, y, z)] = 1;
               break;
             }

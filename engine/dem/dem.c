@@ -895,6 +895,12 @@ int msc_dem_remove_walls(msc_dem *d, const int *idx, int n, msc_error *err) {
   return 0;
 }
 
+int msc_dem_wall_velocity(const msc_dem *d, int wall, double velocity_si[3]) {
+  if (wall < 0 || wall >= d->n_walls) return -1;
+  for (int a = 0; a < 3; a++) velocity_si[a] = d->walls[wall].velocity[a];
+  return 0;
+}
+
 int msc_dem_wall_state(const msc_dem *d, int wall, double normal[3], double *offset, double force_on_wall[3],
                        int *active) {
   if (wall < 0 || wall >= d->n_walls) return -1;

@@ -157,21 +157,55 @@ static void refill(msc_lbm *b, const uint8_t *old_kind, int x, int y, int z, int
   }
 }
 
-/* A newly covered cell hands its phase content to its fluid neighbours (equal shares), so the sum of phi over
- * the fluid is unchanged when a grain moves (docs/model.md section 5.3). Returns what found no fluid
- * neighbour. */
+/* A newly covered cell hands its phase content to its fluid neighbours, so the sum of phi over the fluid is
+ * unchanged when a grain moves (docs/model.md section 5.3): each neighbour takes what it has room for below
+ * phi = 1 (shares in proportion to that room). Returns what is left (all of it when no neighbour is fluid);
+ * the caller spreads it over the interface. Why not equal shares: a grain moving into the liquid covered
+ * cells of phi ~ 1 whose neighbours were full, each took m/cnt ~ 0.2 and phi peaked at 1.14 (over the
+ * run's guard 1.1) in a wet assembly (docs/stability.md Owed 16). */
 static double book_covered(msc_lbm *b, const msc_velset *vp, int x, int y, int z) {
   const size_t c = msc_lbm_idx(b, x, y, z);
   const double m = phase_content(b, c);
   long to[18];
+  double room[18], room_sum = 0;
   int cnt = 0;
   for (int a = 1; a < 19; a++) {
     const long s = neighbour(b, x, y, z, msc_e19[a]);
-    if (s >= 0 && b->kind[s] != MSC_CELL_SOLID) to[cnt++] = s;
+    if (s < 0 || b->kind[s] == MSC_CELL_SOLID) continue;
+    room[cnt] = fmax(0.0, 1.0 - phase_content(b, (size_t)s));
+    room_sum += room[cnt];
+    to[cnt++] = s;
   }
-  if (cnt == 0) return m;
-  for (int k = 0; k < cnt; k++) add_phase_content(b, vp, (size_t)to[k], m / cnt);
-  return 0.0;
+  if (cnt == 0 || m <= 0.0) {
+    /* nothing to fill (or a slightly negative content): equal shares, as the sum must be kept */
+    for (int k = 0; k < cnt; k++) add_phase_content(b, vp, (size_t)to[k], m / cnt);
+    return cnt ? 0.0 : m;
+  }
+  const double give = fmin(m, room_sum);
+  if (give > 0.0)
+    for (int k = 0; k < cnt; k++) add_phase_content(b, vp, (size_t)to[k], give * room[k] / room_sum);
+  return m - give;
+}
+
+/* Spreads phase content dm_total over the fluid in proportion to phi (1 - phi) (the interface band, so the
+ * liquid a grain displaced moves the interfaces, as in docs/model.md section 8), over all fluid cells in
+ * equal shares when there is no interface. */
+static void spread_over_interface(msc_lbm *b, const msc_velset *vp, double dm_total) {
+  const size_t n = b->n;
+  double wsum = 0;
+  size_t fluid = 0;
+  for (size_t c = 0; c < n; c++) {
+    if (b->kind[c] == MSC_CELL_SOLID) continue;
+    const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
+    wsum += p * (1.0 - p);
+    fluid++;
+  }
+  for (size_t c = 0; c < n && fluid; c++) {
+    if (b->kind[c] == MSC_CELL_SOLID) continue;
+    const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
+    const double share = wsum > 1e-12 ? p * (1.0 - p) / wsum : 1.0 / (double)fluid;
+    add_phase_content(b, vp, c, dm_total * share);
+  }
 }
 
 int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
@@ -264,13 +298,9 @@ int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
               changed = true;
             }
           }
-      /* a covered cell with no fluid neighbour (a pore closed in one step): its content goes to all fluid */
-      if (stranded != 0.0) {
-        size_t fluid = 0;
-        for (size_t c = 0; c < n; c++) fluid += b->kind[c] != MSC_CELL_SOLID;
-        for (size_t c = 0; c < n && fluid; c++)
-          if (b->kind[c] != MSC_CELL_SOLID) add_phase_content(b, &vp, c, stranded / (double)fluid);
-      }
+      /* what the neighbours had no room for, or a covered cell with no fluid neighbour (a pore closed in one
+       * step): to the interfaces */
+      if (stranded != 0.0) spread_over_interface(b, &vp, stranded);
     }
     /* phi is gathered again with the new map, so the next collision sees the booked contents */
     if (changed) b->phi_fresh = false;

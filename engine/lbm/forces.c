@@ -1,12 +1,14 @@
 /* Fluid force and torque on each sphere (docs/model.md section 7): momentum exchange on every boundary link
  * (Galilean-invariant form for moving walls) plus the capillary (Korteweg) stress integrated on the same
  * links, F_cap = sum (2 w_a / cs2) T e_a, T = kappa grad(phi) grad(phi) - psi I. The pressure and viscous
- * parts are reported separately with the same link quadrature. Each link value is extrapolated from the fluid
- * node x_f (and x_f - e_a) to the wall point x_f + e_a/2, which removes the first-order error of evaluating
- * the stresses half a link away from the wall. The coupling force (force_coupling, fed to the DEM) keeps the
- * momentum exchange at the fluid node, unextrapolated: that is the momentum the fluid loses, so fluid +
- * grains conserve momentum (measured: a settling sphere gains momentum from nothing with the extrapolated
- * one). */
+ * parts are reported separately with the same link quadrature. The capillary stress and the pressure and
+ * viscous parts are extrapolated from the fluid node x_f (and x_f - e_a) to the wall point x_f + e_a/2, which
+ * removes the first-order error of evaluating them half a link away from the wall. The momentum exchange is
+ * taken at the fluid node: that is the momentum the fluid loses, so fluid + grains conserve momentum. The
+ * coupling force (force_coupling, fed to the DEM) is that exchange plus the extrapolated capillary stress;
+ * the reported force adds the extrapolation of the pressure part (p at the wall point instead of at x_f).
+ * With the whole exchange extrapolated, the reported force on a moving sphere was half its drag
+ * (docs/stability.md Owed 15), and a settling sphere driven by it gained momentum from nothing. */
 #include <math.h>
 #include <string.h>
 
@@ -99,10 +101,14 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
       if (back_fluid) {
         terms_at(b, &v, cb, a, uw, &t1);
         for (int d = 0; d < 3; d++) {
-          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
           lt.pressure[d] = 1.5 * t0.pressure[d] - 0.5 * t1.pressure[d];
           lt.viscous[d] = 1.5 * t0.viscous[d] - 0.5 * t1.viscous[d];
-          lc[d] = lt.total[d] - (1.5 * t0.exchange[d] - 0.5 * t1.exchange[d]) + t0.exchange[d];
+          /* the capillary stress extrapolated; the exchange at the fluid node (the coupling force) */
+          const double cap0 = t0.total[d] - t0.exchange[d], cap1 = t1.total[d] - t1.exchange[d];
+          lc[d] = t0.exchange[d] + 1.5 * cap0 - 0.5 * cap1;
+          /* reported: the coupling force with the pressure part moved to the wall point (docs/model.md 7; the
+           * whole exchange extrapolated gave half the drag of a moving sphere, docs/stability.md Owed 15) */
+          lt.total[d] = lc[d] + (lt.pressure[d] - t0.pressure[d]);
         }
       }
       for (int d = 0; d < 3; d++) {

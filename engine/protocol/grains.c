@@ -37,6 +37,41 @@ int msc_dem_advance_dry(msc_run_ctx *c, long n, msc_error *err) {
   return 0;
 }
 
+/* Speed at which remove_walls withdraws a wall from moving grains in a fluid, cells per step (docs/dem.md
+ * "Wet assemblies", docs/stability.md Owed 16). A packing made to a porosity keeps the overlaps of its
+ * compaction at the real stiffness: 8 quartz grains at porosity 0.55 pressed the walls with ~0.8 N (overlaps
+ * ~0.4 cells), and walls taken away at once launched the grains at 20 m/s (0.03 cells/step) within 15 steps;
+ * the fluid around them diverged (phi 1.22, then NaN). Withdrawn at this speed the walls unload the grains
+ * quasi-statically: no grain is pushed faster than the wall moves (Mach 0.003; at 0.005 cells/step the liquid
+ * piled up ahead of the grains, phi 1.11 within 75 steps). A wall leaves the DEM as soon as no grain touches
+ * it. */
+#define MSC_WALL_WITHDRAW_LAT 0.002
+
+/* The lowest value of n.x over the lattice box, m: a plane n.x = offset below it has left the box. */
+static double lattice_min_projection(const msc_run_ctx *c, const double n[3]) {
+  double m = 0.0;
+  for (int a = 0; a < 3; a++) {
+    const double lo = c->lat.origin[a], hi = c->lat.origin[a] + c->lat.n[a] * c->lat.dx_si;
+    m += fmin(n[a] * lo, n[a] * hi);
+  }
+  return m;
+}
+
+/* A wall that remove_walls is withdrawing leaves the DEM once no grain touches it, or once it has left the
+ * lattice box (a grain that follows it, e.g. under gravity, would otherwise hold the stage forever). */
+static int finish_withdrawn_walls(msc_run_ctx *c, msc_error *err) {
+  for (int w = 0; w < c->scene.n_walls; w++) {
+    if (!c->wall_removed || !c->wall_removed[w]) continue;
+    double n[3], offset, f[3];
+    int active = 0;
+    if (msc_dem_wall_state(c->dem, w, n, &offset, f, &active) || !active) continue;
+    const bool free = f[0] == 0.0 && f[1] == 0.0 && f[2] == 0.0;
+    if ((free || offset <= lattice_min_projection(c, n)) && msc_dem_remove_walls(c->dem, &w, 1, err))
+      return -1;
+  }
+  return 0;
+}
+
 /* One coupled step after a lattice step: fluid force and torque on every grain (momentum exchange, SI) drive
  * the DEM sub-cycles; the moved spheres are handed back to the lattice, which refills uncovered cells and
  * books covered ones (docs/model.md, "Moving solids"). */
@@ -60,6 +95,7 @@ int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
   }
   if (msc_dem_advance(c->dem, c->dt_si, c->dem_substeps, c->force_si, c->torque_si, err)) return -1;
   copy_grain_state(c);
+  if (finish_withdrawn_walls(c, err)) return -1;
   if (msc_run_build_solids(c, err)) return -1;
   const double *omega = msc_dem_angular_velocities(c->dem);
   for (int g = 0; g < c->n_grains; g++)
@@ -68,7 +104,9 @@ int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
 }
 
 /* A removed wall leaves the DEM and the lattice (msc_run_build_solids moves it to infinity), so its solid
- * layer and wetting disappear. */
+ * layer and wetting disappear. With moving grains in a fluid the DEM withdraws it first, at
+ * MSC_WALL_WITHDRAW_LAT, until no grain touches it (finish_withdrawn_walls); the stage does not end before
+ * that (stages.c). */
 int msc_run_remove_walls(msc_run_ctx *c, const msc_stage *st, msc_error *err) {
   const int n_walls = c->scene.n_walls;
   int idx[256];
@@ -84,7 +122,20 @@ int msc_run_remove_walls(msc_run_ctx *c, const msc_stage *st, msc_error *err) {
                            n_walls);
     c->wall_removed[idx[i]] = true;
   }
-  if (c->dem && msc_dem_remove_walls(c->dem, idx, n, err)) return -1;
+  if (c->dem && c->plan.lattice && c->plan.coupling) {
+    for (int i = 0; i < n; i++) {
+      double normal[3], v[3];
+      int active = 0;
+      if (msc_dem_wall_state(c->dem, idx[i], normal, NULL, NULL, &active) || !active) continue;
+      for (int a = 0; a < 3; a++) v[a] = -MSC_WALL_WITHDRAW_LAT * c->lat.velocity_scale_si * normal[a];
+      if (msc_dem_set_wall_velocity(c->dem, idx[i], v, err)) return -1;
+    }
+    if (finish_withdrawn_walls(c, err)) return -1;
+    msc_run_log(c, "stage %s: %d walls withdrawn at %.3g m/s (%.3g cells/step) until no grain touches them",
+                st->name, n, MSC_WALL_WITHDRAW_LAT * c->lat.velocity_scale_si, MSC_WALL_WITHDRAW_LAT);
+  } else if (c->dem && msc_dem_remove_walls(c->dem, idx, n, err)) {
+    return -1;
+  }
   if (c->plan.lattice && c->plan.solids) {
     if (msc_run_build_solids(c, err)) return -1;
     if (c->ops->set_solids(c->backend, &c->solids, err)) return -1;

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "couple/water_init.h"
 #include "protocol/run_ctx.h"
 
 int msc_run_build_solids(msc_run_ctx *c, msc_error *err) {
@@ -33,16 +34,33 @@ int msc_run_build_solids(msc_run_ctx *c, msc_error *err) {
   for (int w = 0; w < s->n_walls; w++) {
     const msc_wall *wall = &s->walls[w];
     msc_solid_plane *pl = &c->planes[w];
+    /* with a DEM the wall is where the DEM has moved it (servo, compaction): the scene's offset and velocity
+     * are only its start */
+    double offset_si = wall->offset,
+           velocity_si[3] = {wall->velocity[0], wall->velocity[1], wall->velocity[2]};
+    int active = 1;
+    if (c->dem) {
+      msc_dem_wall_state(c->dem, w, NULL, &offset_si, NULL, &active);
+      msc_dem_wall_velocity(c->dem, w, velocity_si);
+    }
     double n_dot_origin = 0.0;
     for (int a = 0; a < 3; a++) {
       pl->normal[a] = wall->normal[a];
-      pl->velocity[a] = wall->velocity[a] / lat->velocity_scale_si;
+      pl->velocity[a] = velocity_si[a] / lat->velocity_scale_si;
       n_dot_origin += wall->normal[a] * lat->origin[a];
     }
-    pl->offset = (wall->offset - n_dot_origin) / dx;
+    pl->offset = (offset_si - n_dot_origin) / dx;
     pl->contact_angle_deg = isnan(wall->contact_angle_deg) ? s->contact_angle_deg : wall->contact_angle_deg;
-    /* a removed wall moves to infinity behind the domain: no cell is behind the plane n.x = -inf */
-    if (c->wall_removed && c->wall_removed[w]) pl->offset = -INFINITY;
+    /* a removed wall moves to infinity behind the domain: no cell is behind the plane n.x = -inf. A packing's
+     * container walls are never in the lattice (msc_wall_in_lattice). Why (docs/stability.md Owed 16): taken
+     * away at once, a container wall's slab of solid cells turned fluid in one step, refilled with phi = 0
+     * where no neighbour was fluid, next to the liquid that wetted the wall; the sharp step undershot phi
+     * below -rho_g / (rho_l - rho_g) (-0.0012 at a lattice density ratio of 833) in the next step, the
+     * mixture density went to zero and the fluid speed to 6e5 cells/step. Withdrawn gradually instead
+     * (0.02 cells/step), the wall opened one-cell wedges at the grains pressed against it, which diverged
+     * the same way (phi -0.007 in a one-cell gap). */
+    if ((c->wall_removed && c->wall_removed[w]) || !active || !msc_wall_in_lattice(s, w))
+      pl->offset = -INFINITY;
   }
   c->solids.spheres = c->spheres;
   c->solids.n_spheres = c->n_grains;

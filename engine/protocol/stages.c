@@ -213,6 +213,18 @@ static int maybe_checkpoint(msc_run_ctx *c, msc_control ctl, bool *stop, msc_err
   return 0;
 }
 
+/* True while remove_walls is still withdrawing a wall from the grains (grains.c): the stage relaxes only
+ * after. */
+static bool walls_withdrawing(const msc_run_ctx *c, const msc_stage *st) {
+  if (st->kind != MSC_STAGE_REMOVE_WALLS || !c->dem || !c->wall_removed) return false;
+  for (int w = 0; w < c->scene.n_walls; w++) {
+    int active = 0;
+    if (c->wall_removed[w] && msc_dem_wall_state(c->dem, w, NULL, NULL, NULL, &active) == 0 && active)
+      return true;
+  }
+  return false;
+}
+
 /* One window: advance, observe, record, check. Returns 1 when the segment is done. */
 static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *status, msc_error *err) {
   const bool to_equilibrium = relaxes_to_equilibrium(st);
@@ -248,7 +260,7 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
   double within;
   bool done;
   if (to_equilibrium) {
-    c->cur.calm_windows = c->cur.residual < tol ? c->cur.calm_windows + 1 : 0;
+    c->cur.calm_windows = c->cur.residual < tol && !walls_withdrawing(c, st) ? c->cur.calm_windows + 1 : 0;
     done = c->cur.calm_windows >= MSC_CALM_WINDOWS;
     within = c->cur.residual > 0 ? fmin(1.0, log10(fmax(c->cur.residual, 1e-300)) / log10(tol)) : 1.0;
     if (!done && c->cur.segment_steps >= stage_max_steps(c, st)) {

@@ -79,6 +79,8 @@ double msc_dem_max_overlap(const msc_dem *d);    /* m, largest overlap of any co
 /* Walls: the plane n.x = offset (offset moves with the wall), and the force the grains exert on it (N). */
 int msc_dem_wall_state(const msc_dem *d, int wall, double normal[3], double *offset, double force_on_wall[3],
                        int *active);
+/* A wall's velocity (m/s; a servo wall: the speed of its last step). Returns -1 for no such wall. */
+int msc_dem_wall_velocity(const msc_dem *d, int wall, double velocity_si[3]);
 /* Normal stress of the grains on a wall, Pa (compression positive): normal force / cross-section of the
  * sample box perpendicular to the wall's axis. */
 double msc_dem_wall_normal_stress(const msc_dem *d, int wall);
