@@ -144,6 +144,7 @@ json_t *msc_plan_to_json(const msc_plan *p) {
   put(o, "q_phase", json_integer(p->q_phase), &ok);
   put(o, "cells", json_integer((json_int_t)p->cells), &ok);
   put(o, "bytes_per_cell", json_integer((json_int_t)p->bytes_per_cell), &ok);
+  put(o, "bytes_per_cell_cuda", json_integer((json_int_t)p->bytes_per_cell_cuda), &ok);
   put(o, "bytes_total", json_integer((json_int_t)p->bytes_total), &ok);
   put(o, "dem_bytes", json_integer((json_int_t)p->dem_bytes), &ok);
   return finish(o, ok);

@@ -5,7 +5,10 @@
  * cell. Prints a table and, with --markdown FILE, appends the rows to FILE (bench/RESULTS.md format).
  * Bytes per lattice cell weight fluid cells by the full count and solid cells by their map bytes. Also: the
  * 128 x 1 launch shape (the default is 32 x 4) and the link-force option at 256^3 (unless --no-variants), and
- * per case the time of gather, ghosts + halo and sweep per step (device events). gpu_bench [--markdown FILE]
+ * per case the time of gather, ghosts + halo and sweep per step (device events). Streaming: in place (one
+ * copy of each population set, the default) with A/B buffers as a variant at 256^3 (the same counted bytes
+ * per step, twice the population memory), and 640^3 in place (does not fit 80 GB with A/B).
+ * gpu_bench [--markdown FILE]
  * [--commit ID] [--sizes 128,256,512] [--grains 3000] [--no-variants]
  *             [--only-grains] */
 #include <math.h>
@@ -73,15 +76,16 @@ static int place_grains(int n, int count, double r, msc_solid_sphere *s) {
 }
 
 typedef struct result {
-  int n, grains, two_phase, rows, link;
+  int n, grains, two_phase, rows, link, inplace;
   double glups, bytes_cell, mem_cell, gbs, ratio, solid_fraction;
   double ms_gather, ms_ghosts, ms_sweep; /* per step, from msc_cuda_step_breakdown */
   long steps;
 } result;
 
-/* rows: block rows of the per-cell kernels (1 or 4); link: the density-weighting link-force option */
+/* rows: block rows of the per-cell kernels (1 or 4); link: the density-weighting link-force option;
+ * inplace: one copy of each population set (1) or A/B buffers (0) */
 static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase, int rows, int link,
-                    double free_bytes, result *res) {
+                    int inplace, double free_bytes, result *res) {
   msc_lattice_params l;
   lattice(&l, n);
   l.density_link_force = link && two_phase;
@@ -96,10 +100,14 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
   p.q_hydro = 19, p.q_phase = two_phase ? 7 : 0;
   const size_t cells = (size_t)n * n * n;
   p.cells = cells;
+  const double copies = inplace ? 1 : 2;
+  /* + 16 bytes per cell of init_fields' input scratch (in place; freed after) */
   const double need =
-      (double)cells * (2 * 19 * 8 + (two_phase ? 2 * 7 * 8 + 8 : 0) + (grains ? 9 : 0)) * 1.02;
+      (double)cells *
+      (copies * 19 * 8 + (two_phase ? copies * 7 * 8 + 8 : 0) + (grains ? 9 : 0) + (inplace ? 16 : 0)) * 1.02;
   memset(res, 0, sizeof *res);
   res->n = n, res->grains = grains, res->two_phase = two_phase, res->link = l.density_link_force;
+  res->inplace = inplace;
   if (need > 0.92 * free_bytes) {
     printf("%4d^3 %5d grains: skipped, needs %.1f GiB of %.1f GiB free\n", n, grains, need / 1073741824.0,
            free_bytes / 1073741824.0);
@@ -112,6 +120,12 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
     return -1;
   }
   res->rows = msc_cuda_set_block_rows(b, rows);
+  if (msc_cuda_set_streaming(b, inplace, &err)) {
+    printf("%4d^3: %s\n", n, err.message);
+    ops->destroy(b);
+    return -1;
+  }
+  res->inplace = msc_cuda_streaming_inplace(b);
   msc_solid_sphere *sp = grains ? calloc((size_t)grains, sizeof *sp) : NULL;
   int placed = grains ? place_grains(n, grains, n / 40.0, sp) : 0;
   msc_solids sol;
@@ -134,7 +148,7 @@ static int run_case(const msc_backend_ops *ops, int n, int grains, int two_phase
         }
   }
   if (ops->init_fields(b, phi, NULL, &err) || ops->step(b, 10, &err)) goto out;
-  const long steps = n <= 128 ? 400 : n <= 256 ? 80 : 16;
+  const long steps = n <= 128 ? 400 : n <= 256 ? 80 : n <= 512 ? 16 : 8;
   double t[3];
   for (int rep = 0; rep < 3; rep++) {
     const double t0 = now();
@@ -177,7 +191,7 @@ out:
 
 int main(int argc, char **argv) {
   const char *md = NULL, *commit = "unknown";
-  int sizes[3] = {128, 256, 512}, nsizes = 3, grains = 3000, variants = 1, only_grains = 0;
+  int sizes[4] = {128, 256, 512, 0}, nsizes = 3, grains = 3000, variants = 1, only_grains = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--markdown") && i + 1 < argc)
       md = argv[++i];
@@ -191,7 +205,7 @@ int main(int argc, char **argv) {
       grains = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
       nsizes = 0;
-      for (char *t = strtok(argv[++i], ","); t && nsizes < 3; t = strtok(NULL, ","))
+      for (char *t = strtok(argv[++i], ","); t && nsizes < 4; t = strtok(NULL, ","))
         sizes[nsizes++] = atoi(t);
     }
   }
@@ -215,30 +229,34 @@ int main(int argc, char **argv) {
   for (int i = 0; i < nsizes; i++)
     for (int g = only_grains; g < 2; g++) {
       msc_cuda_devices(dev, 1);
-      if (run_case(ops, sizes[i], g ? grains : 0, 1, 4, 0, (double)dev[0].memory_free, &res[nres]) == 0)
+      if (run_case(ops, sizes[i], g ? grains : 0, 1, 4, 0, 1, (double)dev[0].memory_free, &res[nres]) == 0)
         nres++;
     }
   msc_cuda_devices(dev, 1);
-  if (!only_grains && run_case(ops, 256, 0, 0, 4, 0, (double)dev[0].memory_free, &res[nres]) == 0)
+  if (!only_grains && run_case(ops, 256, 0, 0, 4, 0, 1, (double)dev[0].memory_free, &res[nres]) == 0)
     nres++; /* one fluid, reference */
   if (variants && !only_grains) {
-    /* launch shape of rows of 128 (the default is 32 x 4 tiles) and the link-force option */
-    const int vs[4][4] = {{256, 0, 1, 0}, {256, 1, 1, 0}, {256, 0, 4, 1}, {256, 1, 4, 1}};
-    for (int i = 0; i < 4; i++) {
+    /* A/B streaming (size, grains?, rows, link, in place), rows of 128 (the default is 32 x 4 tiles), the
+     * link-force option, and 640^3 in place */
+    const int vs[8][5] = {{256, 0, 4, 0, 0}, {256, 1, 4, 0, 0}, {256, 0, 1, 0, 1}, {256, 1, 1, 0, 1},
+                          {256, 0, 4, 1, 1}, {256, 1, 4, 1, 1}, {640, 0, 4, 0, 1}, {640, 0, 4, 0, 0}};
+    for (int i = 0; i < 8; i++) {
       msc_cuda_devices(dev, 1);
-      if (run_case(ops, vs[i][0], vs[i][1] ? grains : 0, 1, vs[i][2], vs[i][3], (double)dev[0].memory_free,
-                   &res[nres]) == 0)
+      if (run_case(ops, vs[i][0], vs[i][1] ? grains : 0, 1, vs[i][2], vs[i][3], vs[i][4],
+                   (double)dev[0].memory_free, &res[nres]) == 0)
         nres++;
     }
   }
-  printf("\n%-8s %-6s %6s %7s %4s %4s %8s %7s %8s %7s %7s %7s %7s %8s\n", "size", "phases", "grains", "solid",
-         "rows", "link", "GLUPS", "B/cell", "GB/s", "ratio", "mem B/c", "gath ms", "ghst ms", "sweep ms");
+  printf("\n%-8s %-6s %6s %7s %4s %4s %-6s %8s %7s %8s %7s %7s %7s %7s %8s\n", "size", "phases", "grains",
+         "solid", "rows", "link", "stream", "GLUPS", "B/cell", "GB/s", "ratio", "mem B/c", "gath ms",
+         "ghst ms", "sweep ms");
   for (int i = 0; i < nres; i++) {
     result *r = &res[i];
     r->ratio = r->gbs / copy_gbs;
-    printf("%4d^3   %-6s %6d %6.1f%% %4d %4d %8.3f %7.0f %8.1f %7.3f %7.0f %7.3f %7.3f %8.3f\n", r->n,
-           r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows, r->link, r->glups,
-           r->bytes_cell, r->gbs, r->ratio, r->mem_cell, r->ms_gather, r->ms_ghosts, r->ms_sweep);
+    printf("%4d^3   %-6s %6d %6.1f%% %4d %4d %-6s %8.3f %7.0f %8.1f %7.3f %7.0f %7.3f %7.3f %8.3f\n", r->n,
+           r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows, r->link,
+           r->inplace ? "inpl" : "A/B", r->glups, r->bytes_cell, r->gbs, r->ratio, r->mem_cell, r->ms_gather,
+           r->ms_ghosts, r->ms_sweep);
   }
   if (md) {
     FILE *f = fopen(md, "a");
@@ -251,21 +269,22 @@ int main(int argc, char **argv) {
     strftime(date, sizeof date, "%Y-%m-%d", gmtime(&tt));
     fprintf(f, "\n### CUDA two-phase step: %s, %s, commit %s\n\n", dev[0].name, date, commit);
     fprintf(f,
-            "Copy bandwidth (cudaMemcpy D2D, 2 GiB, read + write, median of 21): %.1f GB/s. Streaming: A/B "
-            "pull buffers, double precision, D3Q19 + D3Q7, MRT.\n\n",
+            "Copy bandwidth (cudaMemcpy D2D, 2 GiB, read + write, median of 21): %.1f GB/s. Streaming: in "
+            "place (AA pattern, one copy) unless the row says A/B; double precision, D3Q19 + D3Q7, MRT.\n\n",
             copy_gbs);
     fprintf(
-        f, "| size | phases | grains | solid | block rows | link force | GLUPS | bytes/cell/step (counted) | "
-           "GB/s | ratio to copy | memory bytes/cell | gather / ghosts+halo / sweep ms per step |\n"
-           "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        f,
+        "| size | phases | grains | solid | block rows | link force | streaming | GLUPS | bytes/cell/step "
+        "(counted) | GB/s | ratio to copy | memory bytes/cell | gather / ghosts+halo / sweep ms per step |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < nres; i++) {
       result *r = &res[i];
-      fprintf(
-          f,
-          "| %d^3 | %s | %d | %.1f %% | %d | %s | %.3f | %.0f | %.1f | %.3f | %.0f | %.3f / %.3f / %.3f |\n",
-          r->n, r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows,
-          r->link ? "on" : "off", r->glups, r->bytes_cell, r->gbs, r->ratio, r->mem_cell, r->ms_gather,
-          r->ms_ghosts, r->ms_sweep);
+      fprintf(f,
+              "| %d^3 | %s | %d | %.1f %% | %d | %s | %s | %.3f | %.0f | %.1f | %.3f | %.0f | %.3f / %.3f / "
+              "%.3f |\n",
+              r->n, r->two_phase ? "two" : "one", r->grains, 100 * r->solid_fraction, r->rows,
+              r->link ? "on" : "off", r->inplace ? "in place" : "A/B", r->glups, r->bytes_cell, r->gbs,
+              r->ratio, r->mem_cell, r->ms_gather, r->ms_ghosts, r->ms_sweep);
     }
     fclose(f);
   }

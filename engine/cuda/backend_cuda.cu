@@ -1,7 +1,9 @@
 /* The CUDA backend: allocation of what the plan turns on, initial fields, the step loop, checkpoints and the
  * ops table. Kernels live one concern per file (collide_hydro.cu, collide_phase.cu, wetting.cu, solids.cu,
- * forces.cu, reduce.cu, fields.cu, volume.cu). Streaming: A/B buffers with pull, like the CPU reference (an
- * in-place pattern is the next step, docs/cuda.md). */
+ * forces.cu, reduce.cu, fields.cu, volume.cu). Streaming: in place by default (one copy of each set, AA
+ * pattern, inplace.cu), or A/B buffers with pull like the CPU reference (msc_cuda_set_streaming). Every
+ * operation between steps that touches populations first brings them back to the CPU's layout
+ * (msc_cu_canonical), so checkpoints, refill, forces and reductions see what the A/B path sees. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,6 +38,7 @@ msc_cu_view msc_cu_make_view(const msc_cu *b) {
   v.np = b->n_planes;
   v.moving = b->moving;
   v.mrt = l->collision == MSC_COLLISION_MRT;
+  v.layout = b->layout;
   /* the CPU's msc_kparams_make, term by term */
   const bool two = b->two_phase;
   msc_cu_kparams *k = &v.k;
@@ -62,9 +65,38 @@ msc_cu_view msc_cu_make_view(const msc_cu *b) {
   return v;
 }
 
-void *msc_cu_scratch(const msc_cu *b, size_t *bytes) {
-  *bytes = (size_t)b->q * b->n * sizeof(double);
-  return b->g[1 - b->cur];
+int msc_cu_scratch(msc_cu *b, size_t need, void **p, size_t *bytes, msc_error *err) {
+  *p = NULL;
+  *bytes = 0;
+  if (!b->inplace) {
+    const size_t have = (size_t)b->q * b->n * sizeof(double);
+    if (need > have)
+      return msc_error_set(err, "", "cuda: scratch of %zu bytes needed, the idle buffer has %zu", need, have);
+    *p = b->g[1 - b->cur];
+    *bytes = have;
+    return 0;
+  }
+  if (b->scratch_bytes < need) {
+    if (b->scratch) MSC_CU(cudaFree(b->scratch));
+    b->scratch = NULL;
+    b->scratch_bytes = 0;
+    const cudaError_t e = cudaMalloc(&b->scratch, need);
+    if (e != cudaSuccess) {
+      b->scratch = NULL;
+      return msc_error_set(err, "", "cuda: out of device memory for %zu bytes of scratch: %s", need,
+                           cudaGetErrorString(e));
+    }
+    b->scratch_bytes = need;
+  }
+  *p = b->scratch;
+  *bytes = b->scratch_bytes;
+  return 0;
+}
+
+static void scratch_release(msc_cu *b) {
+  if (b->scratch) cudaFree(b->scratch);
+  b->scratch = NULL;
+  b->scratch_bytes = 0;
 }
 
 static void cu_destroy(msc_backend *b) {
@@ -74,7 +106,7 @@ static void cu_destroy(msc_backend *b) {
   void *ptrs[] = {b->g[0],       b->g[1],       b->h[0],      b->h[1],      b->phi,
                   b->kind,       b->mask,       b->owner,     b->spheres,   b->planes,
                   b->sphere_cos, b->plane_cos,  b->ghost_buf, b->link_cell, b->link_a,
-                  b->link_start, b->sphere_out, b->partial,   b->counter};
+                  b->link_start, b->sphere_out, b->partial,   b->counter,   b->scratch};
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++)
     if (ptrs[i]) cudaFree(ptrs[i]);
   if (b->stream) cudaStreamDestroy(b->stream);
@@ -102,7 +134,7 @@ static int cu_create_inner(msc_cu *b, const msc_lattice_params *lat, const msc_p
   const size_t n = b->n;
   const bool two = b->two_phase;
   MSC_CU(cudaStreamCreateWithFlags(&b->stream, cudaStreamNonBlocking));
-  for (int i = 0; i < 2; i++) {
+  for (int i = 0; i < (b->inplace ? 1 : 2); i++) {
     if (alloc(b, (void **)&b->g[i], (size_t)b->q * n * sizeof(double), "hydrodynamic populations", err))
       return -1;
     if (two &&
@@ -171,6 +203,11 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
   b->two_phase = two;
   b->rho_ref = lat->rho_liquid_lat;
   b->block_y = 4; /* 32 x 4 tiles: measured faster than rows of 128 (bench/RESULTS.md, 2026-12-12) */
+  /* one copy of each set (AA pattern; msc_cuda_set_streaming selects A/B), except with moving solids: their
+   * set_solids every step would cost the swaps to the CPU's layout and back (2-4 population passes) each
+   * step, so they keep the A/B buffers until the refill reads the AA layouts (docs/cuda.md, owed) */
+  b->inplace = !plan->moving_solids;
+  b->layout = MSC_CU_LAYOUT_CANON;
   e = cudaSetDevice(device_index);
   if (e != cudaSuccess) {
     free(b);
@@ -186,6 +223,8 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
 
 static int cu_set_solids(msc_backend *b, const msc_solids *solids, msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  /* the link swap out of ODD needs the map that wrote it: back to the CPU's layout before the map changes */
+  if (msc_cu_canonical(b, err)) return -1;
   return msc_cu_set_solids(b, solids, err);
 }
 
@@ -229,8 +268,12 @@ static int cu_init_fields(msc_backend *b, const double *phi, const double *press
     return msc_error_set(err, "", "init_fields: two fluids need an initial phase field");
   MSC_CU(cudaSetDevice(b->device));
   const size_t n = b->n;
-  /* inputs go through g[1] (rewritten below from g[0]) */
-  double *d_phi = b->g[1], *d_p = b->g[1] + n;
+  /* inputs go through g[1] (rewritten below from g[0]); in place through a scratch freed at the end */
+  void *inbuf = b->g[1];
+  size_t inbytes = 0;
+  if (b->inplace && msc_cu_scratch(b, 2 * n * sizeof(double), &inbuf, &inbytes, err)) return -1;
+  (void)inbytes;
+  double *d_phi = (double *)inbuf, *d_p = (double *)inbuf + n;
   if (b->two_phase) {
     for (size_t c = 0; c < n; c++)
       if (!isfinite(phi[c])) return msc_error_set(err, "", "init_fields: phi is not finite at cell %zu", c);
@@ -289,13 +332,17 @@ static int cu_init_fields(msc_backend *b, const double *phi, const double *press
   else
     init_kernel<27, 15><<<grid, bx, 0, b->stream>>>(v, d_phi, dp, tpm, fw, rl, g0, h0);
   MSC_CU_LAUNCHED("init");
-  MSC_CU(cudaMemcpyAsync(b->g[1], b->g[0], (size_t)b->q * n * sizeof(double), cudaMemcpyDeviceToDevice,
-                         b->stream));
-  if (b->two_phase)
-    MSC_CU(cudaMemcpyAsync(b->h[1], b->h[0], (size_t)b->qp * n * sizeof(double), cudaMemcpyDeviceToDevice,
+  if (!b->inplace) {
+    MSC_CU(cudaMemcpyAsync(b->g[1], b->g[0], (size_t)b->q * n * sizeof(double), cudaMemcpyDeviceToDevice,
                            b->stream));
+    if (b->two_phase)
+      MSC_CU(cudaMemcpyAsync(b->h[1], b->h[0], (size_t)b->qp * n * sizeof(double), cudaMemcpyDeviceToDevice,
+                             b->stream));
+  }
   MSC_CU(cudaStreamSynchronize(b->stream));
+  if (b->inplace) scratch_release(b);
   b->cur = 0;
+  b->layout = MSC_CU_LAYOUT_CANON;
   b->step = 0;
   b->phi_fresh = false;
   return 0;
@@ -304,6 +351,7 @@ static int cu_init_fields(msc_backend *b, const double *phi, const double *press
 static int cu_step(msc_backend *b, long nsteps, msc_error *err) {
   if (nsteps < 0) return msc_error_set(err, "", "step: negative step count %ld", nsteps);
   MSC_CU(cudaSetDevice(b->device));
+  if (nsteps > 0 && msc_cu_enter_inplace(b, err)) return -1;
   for (long i = 0; i < nsteps; i++) {
     if (msc_cu_phi_update(b, err)) return -1;
     if (msc_cu_sweep(b, err)) return -1;
@@ -316,21 +364,25 @@ static int cu_step(msc_backend *b, long nsteps, msc_error *err) {
 
 static int cu_change_volume(msc_backend *b, double dvolume, double *applied, msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  if (msc_cu_canonical(b, err)) return -1;
   return msc_cu_change_volume(b, dvolume, applied, err);
 }
 
 static int cu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  if (msc_cu_canonical(b, err)) return -1;
   return msc_cu_reduce(b, out, err);
 }
 
 static int cu_fetch_field(msc_backend *b, msc_field_bits which, double *host, msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  if (msc_cu_canonical(b, err)) return -1;
   return msc_cu_fetch_field(b, which, host, err);
 }
 
 /* The checkpoint blob has the CPU backend's layout (header, g and h of the current buffer, the padded phi),
- * so a checkpoint written by either backend restores on the other. */
+ * so a checkpoint written by either backend restores on the other; in place, the populations are brought
+ * back to that layout first (the next step re-enters the AA layout), so no parity is stored. */
 typedef struct blob_header {
   char magic[8];
   int64_t n, q, qp, step, phi_fresh;
@@ -339,6 +391,7 @@ typedef struct blob_header {
 
 static int cu_save_state(msc_backend *b, void **blob, size_t *size, msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  if (msc_cu_canonical(b, err)) return -1;
   const size_t n = b->n;
   const size_t sg = (size_t)b->q * n * sizeof(double), sh = (size_t)b->qp * n * sizeof(double);
   const size_t sp = b->two_phase ? b->npad * sizeof(double) : 0;
@@ -376,6 +429,7 @@ static int cu_load_state(msc_backend *b, const void *blob, size_t size, msc_erro
   MSC_CU(cudaSetDevice(b->device));
   const char *p = (const char *)blob;
   b->cur = 0;
+  b->layout = MSC_CU_LAYOUT_CANON;
   MSC_CU(cudaMemcpyAsync(b->g[0], p + sizeof hd, sg, cudaMemcpyHostToDevice, b->stream));
   if (sh) MSC_CU(cudaMemcpyAsync(b->h[0], p + sizeof hd + sg, sh, cudaMemcpyHostToDevice, b->stream));
   if (sp) MSC_CU(cudaMemcpyAsync(b->phi, p + sizeof hd + sg + sh, sp, cudaMemcpyHostToDevice, b->stream));
@@ -419,6 +473,7 @@ extern "C" int msc_cuda_set_block_rows(msc_backend *b, int rows) {
  * mean over nsteps steps. For the benchmark: where the time of a step goes. */
 extern "C" int msc_cuda_step_breakdown(msc_backend *b, long nsteps, double ms[3], msc_error *err) {
   MSC_CU(cudaSetDevice(b->device));
+  if (nsteps > 0 && msc_cu_enter_inplace(b, err)) return -1;
   cudaEvent_t ev[4];
   for (int i = 0; i < 4; i++) MSC_CU(cudaEventCreate(&ev[i]));
   double acc[3] = {0, 0, 0};
@@ -450,9 +505,47 @@ extern "C" int msc_cuda_step_breakdown(msc_backend *b, long nsteps, double ms[3]
 }
 
 extern "C" size_t msc_cuda_bytes_per_cell_memory(const msc_backend *b) {
-  const size_t d = sizeof(double);
-  size_t bytes = 2 * (size_t)b->q * d;
-  if (b->two_phase) bytes += 2 * (size_t)b->qp * d + d;         /* + the halo of phi, a surface term */
+  const size_t d = sizeof(double), copies = b->inplace ? 1 : 2;
+  size_t bytes = copies * (size_t)b->q * d;
+  if (b->two_phase) bytes += copies * (size_t)b->qp * d + d;    /* + the halo of phi, a surface term */
   if (b->kind) bytes += 1 + sizeof(int32_t) + sizeof(uint32_t); /* map, owner, link mask */
   return bytes;
+}
+
+extern "C" int msc_cuda_set_streaming(msc_backend *b, int inplace, msc_error *err) {
+  MSC_CU(cudaSetDevice(b->device));
+  const bool want = inplace != 0;
+  if (want == b->inplace) return 0;
+  if (msc_cu_canonical(b, err)) return -1;
+  MSC_CU(cudaStreamSynchronize(b->stream));
+  const size_t sg = (size_t)b->q * b->n * sizeof(double), sh = (size_t)b->qp * b->n * sizeof(double);
+  if (want) { /* keep the current buffer as the one copy */
+    if (b->cur == 1) {
+      MSC_CU(cudaMemcpyAsync(b->g[0], b->g[1], sg, cudaMemcpyDeviceToDevice, b->stream));
+      if (b->two_phase) MSC_CU(cudaMemcpyAsync(b->h[0], b->h[1], sh, cudaMemcpyDeviceToDevice, b->stream));
+      MSC_CU(cudaStreamSynchronize(b->stream));
+    }
+    MSC_CU(cudaFree(b->g[1]));
+    b->g[1] = NULL;
+    if (b->h[1]) MSC_CU(cudaFree(b->h[1]));
+    b->h[1] = NULL;
+    b->cur = 0;
+    b->inplace = true;
+  } else {
+    if (alloc(b, (void **)&b->g[1], sg, "hydrodynamic populations (A/B)", err)) return -1;
+    if (b->two_phase && alloc(b, (void **)&b->h[1], sh, "phase-field populations (A/B)", err)) return -1;
+    /* as init_fields leaves them: both copies equal (solid cells never written by a sweep stay defined) */
+    MSC_CU(cudaMemcpyAsync(b->g[1], b->g[0], sg, cudaMemcpyDeviceToDevice, b->stream));
+    if (b->two_phase) MSC_CU(cudaMemcpyAsync(b->h[1], b->h[0], sh, cudaMemcpyDeviceToDevice, b->stream));
+    MSC_CU(cudaStreamSynchronize(b->stream));
+    scratch_release(b);
+    b->cur = 0;
+    b->inplace = false;
+  }
+  b->layout = MSC_CU_LAYOUT_CANON;
+  return 0;
+}
+
+extern "C" int msc_cuda_streaming_inplace(const msc_backend *b) {
+  return b->inplace ? 1 : 0;
 }

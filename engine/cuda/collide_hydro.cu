@@ -1,8 +1,9 @@
 /* The fused pull-stream + collision sweep (docs/model.md sections 2-5), one thread per cell: pull g, moments
  * and forces from phi's gradient, regularised (or BGK) collision of g, then the Allen-Cahn collision of h
- * with the same velocity, both written to the other A/B buffer. Variants by template: hydro set Q, phase set
- * QP (0 = one fluid: no phi, no h, no gradients), SOLIDS (false: no solid map is read at all), LINK (the
- * density-weighting link force option; false compiles it out). */
+ * with the same velocity, both written to the other A/B buffer (the A/B path; the default in-place path is
+ * inplace.cu). Variants by template: hydro set Q, phase set QP (0 = one fluid: no phi, no h, no gradients),
+ * SOLIDS (false: no solid map is read at all), LINK (the density-weighting link force option; false compiles
+ * it out). */
 #include "cuda/cell.cuh"
 
 template <int Q, int QP, bool LINK, int MODE>
@@ -65,6 +66,7 @@ template <int Q, int QP> static void launch(const msc_cu *b, const msc_cu_view &
 }
 
 int msc_cu_sweep(msc_cu *b, msc_error *err) {
+  if (b->inplace) return msc_cu_sweep_inplace(b, err); /* one copy of each set: inplace.cu */
   msc_cu_view v = msc_cu_make_view(b);
   v.gd = b->g[1 - b->cur];
   v.hd = b->two_phase ? b->h[1 - b->cur] : NULL;

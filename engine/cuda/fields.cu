@@ -1,17 +1,21 @@
-/* Field snapshots (the CPU's cpu_fetch_field): computed on the device into the idle population buffer, then
- * one copy to the host. Only snapshots move fields across the bus. */
+/* Field snapshots (the CPU's cpu_fetch_field): computed on the device into the idle population buffer (A/B)
+ * or, in place, into a scratch of at most 64 MiB in chunks of cells, then copied to the host. Only snapshots
+ * move fields across the bus. */
 #include "cuda/reduce.cuh"
 
-template <int Q, bool TWO> __global__ void field_kernel(msc_cu_view v, int which, double *out) {
-  for (size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < v.n;
+/* cells c0 .. c1 - 1 into out[c - c0] (velocity: out[3 (c - c0) + d]) */
+template <int Q, bool TWO>
+__global__ void field_kernel(msc_cu_view v, int which, size_t c0, size_t c1, double *out) {
+  for (size_t c = c0 + (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < c1;
        c += (size_t)gridDim.x * blockDim.x) {
+    const size_t o = c - c0;
     int x, y, z;
     cu_cell_xyz(v, c, &x, &y, &z);
     const bool solid = v.kind && v.kind[c] == MSC_CELL_SOLID;
     if (which == MSC_FIELD_SOLID) {
-      out[c] = solid ? 1.0 : 0.0;
+      out[o] = solid ? 1.0 : 0.0;
     } else if (which == MSC_FIELD_PHI) {
-      out[c] = v.phi[cu_pad(v, x, y, z)];
+      out[o] = v.phi[cu_pad(v, x, y, z)];
     } else {
       cu_cell_state s;
       s.pstar = 0;
@@ -20,9 +24,9 @@ template <int Q, bool TWO> __global__ void field_kernel(msc_cu_view v, int which
       if (!solid) cu_cell_macro<Q, TWO>(v, c, x, y, z, &s, &phi, grad, &lap);
       if (which == MSC_FIELD_PRESSURE) {
         const double ph = TWO ? v.phi[cu_pad(v, x, y, z)] : 1.0;
-        out[c] = s.pstar * (TWO ? v.k.rho_g + ph * v.k.drho : v.k.rho_g) / 3.0;
+        out[o] = s.pstar * (TWO ? v.k.rho_g + ph * v.k.drho : v.k.rho_g) / 3.0;
       } else {
-        for (int d = 0; d < 3; d++) out[3 * c + d] = s.u[d];
+        for (int d = 0; d < 3; d++) out[3 * o + d] = s.u[d];
       }
     }
   }
@@ -35,24 +39,35 @@ int msc_cu_fetch_field(msc_cu *b, msc_field_bits which, double *host, msc_error 
       which != MSC_FIELD_SOLID)
     return msc_error_set(err, "", "fetch_field: unknown field %u", (unsigned)which);
   if (msc_cu_phi_update(b, err)) return -1;
+  const size_t per = which == MSC_FIELD_VELOCITY ? 3 : 1; /* doubles per cell */
+  size_t want = per * b->n * sizeof(double);
+  const size_t cap = (size_t)64 << 20;
+  if (b->inplace && want > cap) want = cap;
+  void *buf;
   size_t bytes;
-  double *out = (double *)msc_cu_scratch(b, &bytes);
-  const size_t count = which == MSC_FIELD_VELOCITY ? 3 * b->n : b->n;
+  if (msc_cu_scratch(b, want, &buf, &bytes, err)) return -1;
+  double *out = (double *)buf;
+  const size_t chunk = want / (per * sizeof(double));
   const msc_cu_view v = msc_cu_make_view(b);
-  const unsigned nb = (unsigned)((b->n + 255) / 256 < 65535 ? (b->n + 255) / 256 : 65535);
-  if (b->q == 27) {
-    if (b->two_phase)
-      field_kernel<27, true><<<nb, 256, 0, b->stream>>>(v, (int)which, out);
-    else
-      field_kernel<27, false><<<nb, 256, 0, b->stream>>>(v, (int)which, out);
-  } else {
-    if (b->two_phase)
-      field_kernel<19, true><<<nb, 256, 0, b->stream>>>(v, (int)which, out);
-    else
-      field_kernel<19, false><<<nb, 256, 0, b->stream>>>(v, (int)which, out);
+  for (size_t c0 = 0; c0 < b->n; c0 += chunk) {
+    const size_t c1 = c0 + chunk < b->n ? c0 + chunk : b->n;
+    const size_t cells = c1 - c0;
+    const unsigned nb = (unsigned)((cells + 255) / 256 < 65535 ? (cells + 255) / 256 : 65535);
+    if (b->q == 27) {
+      if (b->two_phase)
+        field_kernel<27, true><<<nb, 256, 0, b->stream>>>(v, (int)which, c0, c1, out);
+      else
+        field_kernel<27, false><<<nb, 256, 0, b->stream>>>(v, (int)which, c0, c1, out);
+    } else {
+      if (b->two_phase)
+        field_kernel<19, true><<<nb, 256, 0, b->stream>>>(v, (int)which, c0, c1, out);
+      else
+        field_kernel<19, false><<<nb, 256, 0, b->stream>>>(v, (int)which, c0, c1, out);
+    }
+    MSC_CU_LAUNCHED("fetch_field");
+    MSC_CU(
+        cudaMemcpyAsync(host + per * c0, out, per * cells * sizeof *host, cudaMemcpyDeviceToHost, b->stream));
+    MSC_CU(cudaStreamSynchronize(b->stream)); /* the next chunk reuses the scratch */
   }
-  MSC_CU_LAUNCHED("fetch_field");
-  MSC_CU(cudaMemcpyAsync(host, out, count * sizeof *host, cudaMemcpyDeviceToHost, b->stream));
-  MSC_CU(cudaStreamSynchronize(b->stream));
   return 0;
 }

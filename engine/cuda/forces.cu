@@ -96,10 +96,14 @@ __global__ void __launch_bounds__(FORCE_THREADS)
       if (v.kind[cb] != MSC_CELL_SOLID) {
         terms_at<Q, TWO>(v, fc, cb, e, w, a, uw, &t1);
         for (int d = 0; d < 3; d++) {
-          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
           lt.pressure[d] = 1.5 * t0.pressure[d] - 0.5 * t1.pressure[d];
           lt.viscous[d] = 1.5 * t0.viscous[d] - 0.5 * t1.viscous[d];
-          lc[d] = lt.total[d] - (1.5 * t0.exchange[d] - 0.5 * t1.exchange[d]) + t0.exchange[d];
+          /* the capillary stress extrapolated; the exchange at the fluid node (the coupling force) */
+          const double cap0 = t0.total[d] - t0.exchange[d], cap1 = t1.total[d] - t1.exchange[d];
+          lc[d] = t0.exchange[d] + 1.5 * cap0 - 0.5 * cap1;
+          /* reported: the coupling force with the pressure part moved to the wall point (docs/model.md 7; the
+           * whole exchange extrapolated gave half the drag of a moving sphere, docs/stability.md Owed 15) */
+          lt.total[d] = lc[d] + (lt.pressure[d] - t0.pressure[d]);
         }
       }
     }

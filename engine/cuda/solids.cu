@@ -173,10 +173,11 @@ template <int QP> MSC_DEV double phase_content(const double *h, size_t n, size_t
 /* The phase content of a moving solid's changed cells, booked so that the sum of phi is unchanged
  * (docs/model.md section 5.3; the CPU's refill and book_covered): an uncovered cell takes the mean content
  * of its donors, each donor keeping 1 - 1/cnt of its own; then a covered cell hands its content to its fluid
- * neighbours in equal shares. Donors are scaled by one refill and read by the next, and a cell can receive
- * from several covered cells, so the result depends on the order: one thread walks the changed cells in the
- * CPU's order (x fastest, refills first, then covered cells). The changed cells are a thin shell around the
- * moving grains, listed in raster order by an order-preserving compaction. */
+ * neighbours, each up to phi = 1 (the rest to the interface band, spread_phase_kernel). Donors are scaled by
+ * one refill and read by the next, and a cell can receive from several covered cells, so the result depends
+ * on the order: one thread walks the changed cells in the CPU's order (x fastest, refills first, then covered
+ * cells). The changed cells are a thin shell around the moving grains, listed in raster order by an
+ * order-preserving compaction. */
 template <int QP>
 __global__ void book_phase_kernel(msc_cu_view v, const uint8_t *old_kind, const int32_t *old_owner,
                                   const int32_t *list, const int *count, double *h, double *stranded_out) {
@@ -218,31 +219,63 @@ __global__ void book_phase_kernel(msc_cu_view v, const uint8_t *old_kind, const 
     cu_cell_xyz_of(v, c, &x, &y, &z);
     const double mc = phase_content<QP>(h, n, c);
     long to[18];
+    double room[18], room_sum = 0;
     int cnt = 0;
     for (int a = 1; a < 19; a++) {
       const long s = nbr_cell(v, x, y, z, lat_e(19, a, 0), lat_e(19, a, 1), lat_e(19, a, 2));
-      if (s >= 0 && v.kind[s] != MSC_CELL_SOLID) to[cnt++] = s;
+      if (s < 0 || v.kind[s] == MSC_CELL_SOLID) continue;
+      room[cnt] = fmax(0.0, 1.0 - phase_content<QP>(h, n, (size_t)s));
+      room_sum += room[cnt];
+      to[cnt++] = s;
     }
     if (cnt == 0) {
       stranded += mc;
       continue;
     }
-    for (int k = 0; k < cnt; k++) {
-      const double dm = mc / cnt;
-      for (int a = 0; a < QP; a++) h[(size_t)a * n + (size_t)to[k]] += lat_w(QP, a) * dm;
+    /* each neighbour takes what it has room for below phi = 1, the rest goes to the interface band (the
+     * CPU's book_covered) */
+    if (mc <= 0.0) {
+      for (int k = 0; k < cnt; k++)
+        for (int a = 0; a < QP; a++) h[(size_t)a * n + (size_t)to[k]] += lat_w(QP, a) * (mc / cnt);
+      continue;
     }
+    const double give = fmin(mc, room_sum);
+    if (give > 0.0)
+      for (int k = 0; k < cnt; k++) {
+        const double dm = give * room[k] / room_sum;
+        for (int a = 0; a < QP; a++) h[(size_t)a * n + (size_t)to[k]] += lat_w(QP, a) * dm;
+      }
+    stranded += mc - give;
   }
   *stranded_out = stranded;
 }
 
-/* a covered cell with no fluid neighbour: its content goes to all fluid cells, dm each */
+/* sum over fluid cells of p (1 - p), p the clamped phase content, and the fluid cell count */
 template <int QP>
-__global__ void spread_phase_kernel(msc_cu_view v, double *h, const double *stranded, double fluid) {
+__global__ void __launch_bounds__(MSC_CU_RED_THREADS)
+    band_content_kernel(msc_cu_view v, const double *h, double *partial) {
+  double val[2] = {0, 0};
+  for (size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < v.n;
+       c += (size_t)gridDim.x * blockDim.x) {
+    if (v.kind[c] == MSC_CELL_SOLID) continue;
+    const double p = fmin(fmax(phase_content<QP>(h, v.n, c), 0.0), 1.0);
+    val[0] += p * (1.0 - p);
+    val[1] += 1;
+  }
+  cu_block_reduce<2>(val, 0u, partial);
+}
+
+/* what the covered cells could not hand to their neighbours goes to the fluid in proportion to p (1 - p), in
+ * equal shares when there is no interface (the CPU's spread_over_interface) */
+template <int QP>
+__global__ void spread_phase_kernel(msc_cu_view v, double *h, const double *stranded, double wsum,
+                                    double fluid) {
   int x, y, z;
   size_t c;
   if (!cu_cell_of_thread(v, &x, &y, &z, &c)) return;
   if (v.kind[c] == MSC_CELL_SOLID) return;
-  const double dm = *stranded / fluid;
+  const double p = fmin(fmax(phase_content<QP>(h, v.n, c), 0.0), 1.0);
+  const double dm = *stranded * (wsum > 1e-12 ? p * (1.0 - p) / wsum : 1.0 / fluid);
   for (int a = 0; a < QP; a++) h[(size_t)a * v.n + c] += lat_w(QP, a) * dm;
 }
 
@@ -297,15 +330,21 @@ static int book_phase(msc_cu *b, const uint8_t *old_kind, const int32_t *old_own
   MSC_CU(cudaMemcpyAsync(&hs, stranded, sizeof hs, cudaMemcpyDeviceToHost, b->stream));
   MSC_CU(cudaStreamSynchronize(b->stream));
   if (hs == 0.0) return 0;
-  double phisum, fluid;
-  if (msc_cu_sum(b, MSC_CU_SUM_PHI, &phisum, &fluid, err)) return -1;
+  if (b->qp == 7)
+    band_content_kernel<7><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, h, b->partial);
+  else
+    band_content_kernel<15><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, h, b->partial);
+  MSC_CU_LAUNCHED("band_content");
+  double r[2];
+  if (msc_cu_finish(b, 2, 0u, r, err)) return -1;
+  const double wsum = r[0], fluid = r[1];
   if (fluid <= 0) return 0;
   dim3 bx;
   const dim3 grid = msc_cu_cell_grid(b, &bx);
   if (b->qp == 7)
-    spread_phase_kernel<7><<<grid, bx, 0, b->stream>>>(v, h, stranded, fluid);
+    spread_phase_kernel<7><<<grid, bx, 0, b->stream>>>(v, h, stranded, wsum, fluid);
   else
-    spread_phase_kernel<15><<<grid, bx, 0, b->stream>>>(v, h, stranded, fluid);
+    spread_phase_kernel<15><<<grid, bx, 0, b->stream>>>(v, h, stranded, wsum, fluid);
   MSC_CU_LAUNCHED("spread_phase");
   return 0;
 }
@@ -451,10 +490,21 @@ int msc_cu_set_solids(msc_cu *b, const msc_solids *solids, msc_error *err) {
   if (upload_bodies(b, solids, err)) return -1;
   const size_t n = b->n;
   const bool had_map = b->step > 0 || b->phi_fresh;
-  size_t scratch_bytes;
-  uint8_t *old_kind = (uint8_t *)msc_cu_scratch(b, &scratch_bytes);
-  int32_t *old_owner = (int32_t *)(old_kind + ((n + 15) / 16) * 16);
+  size_t scratch_bytes = 0;
+  uint8_t *old_kind = NULL;
+  int32_t *old_owner = NULL;
   if (had_map) {
+    /* the old map and owners, then book_phase's lists (index, flag, selection: 9 bytes per cell) and cub's
+     * temporary storage */
+    size_t temp_bytes = 0;
+    MSC_CU(cub::DeviceSelect::Flagged(NULL, temp_bytes, (int32_t *)NULL, (uint8_t *)NULL, (int32_t *)NULL,
+                                      (int *)NULL, (int64_t)n, b->stream));
+    const size_t need = align256(((n + 15) / 16) * 16 + n * sizeof(int32_t)) + align256(n * sizeof(int32_t)) +
+                        align256(n) + align256(n * sizeof(int32_t)) + align256(128) + temp_bytes;
+    void *sp;
+    if (msc_cu_scratch(b, need, &sp, &scratch_bytes, err)) return -1;
+    old_kind = (uint8_t *)sp;
+    old_owner = (int32_t *)(old_kind + ((n + 15) / 16) * 16);
     MSC_CU(cudaMemcpyAsync(old_kind, b->kind, n, cudaMemcpyDeviceToDevice, b->stream));
     MSC_CU(cudaMemcpyAsync(old_owner, b->owner, n * sizeof *old_owner, cudaMemcpyDeviceToDevice, b->stream));
   }

@@ -43,6 +43,14 @@ typedef struct msc_cu_kparams {
 } msc_cu_kparams;
 
 /* What a kernel sees: passed by value, so the kernels hold no global mutable state. */
+/* How the populations are stored between steps (docs/cuda.md, "In-place streaming"):
+ * CANON  the CPU's layout (post-collision f*_a(x) at slot a of x) in g[cur], h[cur]; the A/B path always;
+ * EVEN   in place, "at home, swapped": f*_a(x) at slot opp(a) of x (a step from here reads its neighbours);
+ * ODD    in place, "streamed": the population arriving at x along a (bounce-back included, the moving-wall
+ *        term not) at slot a of x (a step from here reads its own cell).
+ * A step from EVEN leaves ODD and one from ODD leaves EVEN; each thread writes exactly the slots it read. */
+enum { MSC_CU_LAYOUT_CANON = 0, MSC_CU_LAYOUT_EVEN = 1, MSC_CU_LAYOUT_ODD = 2 };
+
 typedef struct msc_cu_view {
   int nx, ny, nz;
   int periodic[3];
@@ -61,6 +69,7 @@ typedef struct msc_cu_view {
   int np;
   int moving; /* some body has a non-zero velocity: the bounce-back carries the moving-wall term */
   int mrt;
+  int layout; /* how g and h are stored (MSC_CU_LAYOUT_*, inplace.cu): what a pull reads */
   msc_cu_kparams k;
 } msc_cu_view;
 
@@ -73,8 +82,12 @@ struct msc_backend {
   size_t n;
   int q, qp;
   bool two_phase;
-  double *g[2], *h[2];
+  double *g[2], *h[2]; /* in place: g[1], h[1] are NULL */
   int cur;
+  bool inplace;  /* one copy of each population set (AA pattern, inplace.cu); false: A/B buffers */
+  int layout;    /* MSC_CU_LAYOUT_* of the populations now */
+  void *scratch; /* in place only: device scratch of scratch_bytes for set_solids / fetch_field / init */
+  size_t scratch_bytes;
   double *phi;
   size_t spx, spy, npad;
   bool phi_fresh;
@@ -117,8 +130,9 @@ int msc_cu_fail(msc_error *err, cudaError_t e, const char *what, const char *fil
 
 /* ---- shared helpers (backend_cuda.cu) ---- */
 msc_cu_view msc_cu_make_view(const msc_cu *b);
-/* scratch: the idle population buffer g[1 - cur] (never read before the next sweep overwrites it) */
-void *msc_cu_scratch(const msc_cu *b, size_t *bytes);
+/* scratch of at least `need` bytes: the idle population buffer g[1 - cur] with A/B streaming (never read
+ * before the next sweep overwrites it), in place a device buffer grown on demand (b->scratch) */
+int msc_cu_scratch(msc_cu *b, size_t need, void **p, size_t *bytes, msc_error *err);
 
 /* ---- kernels' hosts ---- */
 int msc_cu_phi_update(msc_cu *b, msc_error *err);                                      /* phase.cu */
@@ -132,6 +146,12 @@ int msc_cu_sphere_forces(msc_cu *b, msc_reduction *out, msc_error *err);        
 int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err);                      /* reduce.cu */
 int msc_cu_fetch_field(msc_cu *b, msc_field_bits which, double *host, msc_error *err); /* fields.cu */
 int msc_cu_change_volume(msc_cu *b, double dvolume, double *applied, msc_error *err);  /* volume.cu */
+/* in place (inplace.cu): back to the CPU's layout before any operation between steps that reads or writes
+ * populations (reductions, forces, fields, solids, volume change, checkpoints); into the AA layout before a
+ * step; no-ops with A/B streaming */
+int msc_cu_canonical(msc_cu *b, msc_error *err);
+int msc_cu_enter_inplace(msc_cu *b, msc_error *err);
+int msc_cu_sweep_inplace(msc_cu *b, msc_error *err);
 /* sums over fluid cells of a per-cell quantity, reduced on the device (reduce.cu) */
 enum { MSC_CU_SUM_PHI = 0, MSC_CU_SUM_BAND = 1 };
 int msc_cu_sum(msc_cu *b, int what, double *sum, double *cells, msc_error *err);

@@ -72,6 +72,12 @@ int msc_plan_make(const msc_scene *scene, const msc_lattice_params *lat, msc_pla
     }
     if (plan->solids) per_cell += 1 + sizeof(int32_t);
     plan->bytes_per_cell = (size_t)ceil(per_cell);
+    /* the CUDA backend (engine/cuda, docs/cuda.md): one copy of each set (in-place streaming; two with
+     * moving solids, which keep A/B), the same phi; solid map, owner and the 32-bit link mask */
+    double cuda_cell = per_cell;
+    if (!plan->moving_solids) cuda_cell -= (double)(plan->q_hydro + plan->q_phase) * sizeof(double);
+    if (plan->solids) cuda_cell += sizeof(uint32_t);
+    plan->bytes_per_cell_cuda = (size_t)ceil(cuda_cell);
   }
   const int n_grains = scene->n_grains + (scene->packing.enabled ? scene->packing.count : 0);
   plan->dem_bytes = plan->dem ? (size_t)n_grains * MSC_PLAN_GRAIN_BYTES : 0;
@@ -117,6 +123,9 @@ void msc_plan_describe(const msc_plan *p, char *buf, size_t n) {
         p->phase_field ? (p->q_phase == 7 ? "7" : "15") : "");
   OUT("cells          %zu\n", p->cells);
   OUT("bytes/cell     %zu\n", p->bytes_per_cell);
+  if (p->lattice)
+    OUT("bytes/cell gpu %zu  (cuda: %s)\n", p->bytes_per_cell_cuda,
+        p->moving_solids ? "A/B streaming with moving solids" : "in-place streaming, one copy of each set");
   OUT("bytes total    %zu (%.1f MiB)\n", p->bytes_total, p->bytes_total / 1048576.0);
 #undef OUT
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench/error_vs_time on a GPU machine without h5py: runs the verification scenes on the CUDA backend (8-32
-# cells per radius) and on the machine's CPU cores (8-16), keeps every spec and results file, and packs them
+# cells per radius) and on the machine's CPU cores (8-16; MSC_ACC_DEVICES="cuda cpu" picks them), keeps every spec and results file, and packs them
 # under $OUT (one archive per device and scene, each under the device tool's 16 MiB per file). Measure them
 # on a machine with h5py: unpack each device's archives into one folder, then
 #   /usr/bin/python3 bench/error_vs_time --measure DIR_CUDA/runs.json,DIR_CPU/runs.json
@@ -13,10 +13,11 @@ export PYTHONUNBUFFERED=1
 mkdir -p "$out"
 work=${TMPDIR:-/tmp}/meniscus-accuracy
 rm -rf "$work"
-timeout "${MSC_ACC_CUDA_S:-240}" python3 "$root/bench/error_vs_time" --build "$bundle/bin" --devices cuda \
+devices=" ${MSC_ACC_DEVICES:-cuda cpu} "
+[[ $devices == *" cuda "* ]] && timeout "${MSC_ACC_CUDA_S:-240}" python3 "$root/bench/error_vs_time" --build "$bundle/bin" --devices cuda \
   --resolutions "${MSC_ACC_CUDA_RES:-8,12,16,24,32}" --keep "$work/cuda" --json "$work/cuda/runs.json"
 echo "cuda sweep: rc $?"
-timeout "${MSC_ACC_CPU_S:-240}" python3 "$root/bench/error_vs_time" --build "$bundle/bin" --devices cpu \
+[[ $devices == *" cpu "* ]] && timeout "${MSC_ACC_CPU_S:-240}" python3 "$root/bench/error_vs_time" --build "$bundle/bin" --devices cpu \
   --threads "$(nproc)" --resolutions "${MSC_ACC_CPU_RES:-8,12,16}" --keep "$work/cpu" --json "$work/cpu/runs.json"
 echo "cpu sweep: rc $?"
 for dev in cuda cpu; do

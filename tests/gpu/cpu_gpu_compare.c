@@ -1,7 +1,13 @@
 /* CPU = GPU: every verification scene of scenes.h runs on both backends from the same initial fields, and
  * phi, pressure, velocity, the reductions and the per-sphere forces are compared at the end (and the volume
- * actually applied by each change_volume). A checkpoint written by the GPU is restored on a fresh GPU
- * backend (must continue bit-identically) and on the CPU backend (the blob format is shared).
+ * actually applied by each change_volume). The GPU runs each scene twice: with in-place streaming (the
+ * default, AA pattern) and with A/B buffers; the two must agree bit for bit (the same arithmetic, only the
+ * storage differs: tolerance 0), and each must agree with the CPU. A checkpoint written by the in-place GPU
+ * at an odd step (the AA layout is then the "streamed" one, so the canonical conversion with the link swap
+ * is exercised) is restored on a fresh in-place GPU backend and on an A/B one (both must continue
+ * bit-identically), and on the CPU backend (the blob format is shared); the in-place and A/B blobs must be
+ * identical byte for byte. The moving-sphere scene re-solidifies every 11 steps, so in place every
+ * set_solids meets the odd layout.
  *
  * Tolerance: 1e-10 relative to the largest magnitude of each field. Both backends evaluate every cell with
  * the same operations in the same order in double precision (the CUDA library is built with --fmad=false);
@@ -12,22 +18,175 @@
  *
  * Exits 77 (CTest: skipped) with the reason when there is no CUDA backend or no GPU. */
 #include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "meniscus/observe.h"
 #include "scenes.h"
 
 #define TOL 1e-10
+
+static int failures = 0;
+
+/* engine/cuda/cuda_info.h (not on this test's include path): 1 in place (default), 0 A/B buffers */
+int msc_cuda_set_streaming(msc_backend *b, int inplace, msc_error *err);
+/* device cluster labelling and the device's owner map (cuda_info.h) */
+int msc_cuda_clusters(msc_backend *b, bool liquid, int n_grains, bool labels, msc_clusters *out,
+                      msc_error *err);
+int msc_cuda_fetch_owner(msc_backend *b, int32_t *host, msc_error *err);
+
+/* Device clusters against the CPU flood fill (engine/observe/clusters.c, the reference) on the same field:
+ * the GPU's phi, solid map and owners. Count, per-cell labels (the same numbering: scan order of first
+ * cells), spans, faces, touched grains must be equal; volumes within 1e-10 relative: both sum the same
+ * per-cell terms in [0, 1] in another order (atomics on the device), at most (n - 1) eps ~ 1e-11 relative
+ * for the 5e4 cells here, while one cell in the wrong cluster changes a volume by >= 0.5 cell. */
+#define CCL_VOLUME_TOL 1e-10
+static void check_clusters(const char *name, const msc_backend_ops *ops, msc_backend *b, const gpu_scene *s,
+                           const double *phi, const double *solid) {
+  msc_error err;
+  const size_t n = scene_cells(s);
+  uint8_t *sm = malloc(n);
+  int32_t *own = malloc(n * sizeof *own);
+  if (!sm || !own || msc_cuda_fetch_owner(b, own, &err)) {
+    printf("%-24s clusters: FAIL (set-up: %s)\n", name, sm && own ? err.message : "out of memory");
+    failures++;
+    free(sm), free(own);
+    return;
+  }
+  (void)ops;
+  for (size_t c = 0; c < n; c++) sm[c] = solid[c] != 0.0;
+  msc_cluster_grid grid;
+  memset(&grid, 0, sizeof grid);
+  for (int a = 0; a < 3; a++) {
+    grid.n[a] = s->lat.n[a];
+    grid.periodic[a] = s->lat.boundary[a] == MSC_BOUNDARY_PERIODIC;
+  }
+  grid.solid = sm;
+  grid.solid_owner = own;
+  grid.n_grains = s->n_spheres;
+  for (int liquid = 1; liquid >= 0; liquid--) {
+    msc_clusters c, g;
+    memset(&c, 0, sizeof c), memset(&g, 0, sizeof g);
+    if (msc_clusters_find(&grid, phi, liquid, &c, &err) ||
+        msc_cuda_clusters(b, liquid, s->n_spheres, true, &g, &err)) {
+      printf("%-24s clusters %s: FAIL (%s)\n", name, liquid ? "liquid" : "gas", err.message);
+      failures++;
+      msc_clusters_free(&c), msc_clusters_free(&g);
+      continue;
+    }
+    const char *bad = NULL;
+    double dv = 0;
+    if (g.count != c.count) bad = "count";
+    for (size_t i = 0; !bad && i < n; i++)
+      if (g.label[i] != c.label[i]) bad = "labels";
+    for (int l = 0; !bad && l < c.count; l++) {
+      dv = fmax(dv, fabs(g.volume[l] - c.volume[l]) / fmax(1.0, c.volume[l]));
+      if (!(dv <= CCL_VOLUME_TOL))
+        bad = "volume";
+      else if (g.spans[l] != c.spans[l])
+        bad = "spans";
+      else if (g.touches_boundary[l] != c.touches_boundary[l])
+        bad = "touches_boundary";
+      else if (g.n_grains_touched[l] != c.n_grains_touched[l] ||
+               g.grains_offset[l + 1] != c.grains_offset[l + 1])
+        bad = "grains touched";
+    }
+    for (int k = 0; !bad && k < (c.count ? c.grains_offset[c.count] : 0); k++)
+      if (g.grains[k] != c.grains[k]) bad = "grain lists";
+    /* the largest: the same, unless two clusters tie to rounding (the summation order decides) */
+    if (!bad && g.largest != c.largest &&
+        !(g.largest >= 0 && c.largest >= 0 &&
+          fabs(c.volume[g.largest] - c.volume[c.largest]) <= CCL_VOLUME_TOL * fmax(1.0, c.volume[c.largest])))
+      bad = "largest";
+    if (!bad && !(fabs(g.total_volume - c.total_volume) <= CCL_VOLUME_TOL * fmax(1.0, c.total_volume)))
+      bad = "total volume";
+    if (bad) failures++;
+    const int L = c.largest;
+    printf(
+        "%-24s clusters %-6s cpu %4d gpu %4d  largest %.6g cells spans %u grains %d  max dvol %.1e  %s%s\n",
+        name, liquid ? "liquid" : "gas", c.count, g.count, L >= 0 ? c.volume[L] : 0.0,
+        L >= 0 ? (unsigned)c.spans[L] : 0u, L >= 0 ? c.n_grains_touched[L] : 0, dv, bad ? "FAIL: " : "ok",
+        bad ? bad : "");
+    msc_clusters_free(&c), msc_clusters_free(&g);
+  }
+  free(sm), free(own);
+}
+
+/* a periodic random field: 12 low modes, thresholded at `level` (0: two interwoven phases that wrap the box;
+ * 0.9: islands of liquid) */
+static void random_phi(const gpu_scene *s, double level, unsigned seed, double *phi) {
+  double amp[12], ph[12];
+  int kv[12][3];
+  unsigned r = seed;
+  for (int m = 0; m < 12; m++) {
+    for (int d = 0; d < 3; d++) {
+      r = r * 1103515245u + 12345u;
+      kv[m][d] = (int)((r >> 16) % 7) - 3;
+    }
+    r = r * 1103515245u + 12345u;
+    amp[m] = 0.5 + (double)((r >> 16) % 1000) / 1000.0;
+    r = r * 1103515245u + 12345u;
+    ph[m] = 6.283185307179586 * (double)((r >> 16) % 1000) / 1000.0;
+  }
+  const int nx = s->lat.n[0], ny = s->lat.n[1], nz = s->lat.n[2];
+  for (int z = 0; z < nz; z++)
+    for (int y = 0; y < ny; y++)
+      for (int x = 0; x < nx; x++) {
+        double f = 0;
+        for (int m = 0; m < 12; m++)
+          f += amp[m] * cos(6.283185307179586 * ((double)kv[m][0] * x / nx + (double)kv[m][1] * y / ny +
+                                                 (double)kv[m][2] * z / nz) +
+                            ph[m]);
+        phi[x + (size_t)nx * (y + (size_t)ny * z)] = 0.5 + 0.5 * tanh(f / 4.0 - level);
+      }
+}
+
+/* device clusters on random fields in the lattices of scenes 0 (periodic), 3 (a wall axis), 5 (spheres) */
+static void ccl_random(const msc_backend_ops *gpu) {
+  const int sc[3] = {0, 3, 5};
+  for (int i = 0; i < 3; i++)
+    for (int lv = 0; lv < 2; lv++) {
+      gpu_scene s;
+      msc_error err;
+      if (scene_make(sc[i], &s)) {
+        failures++;
+        continue;
+      }
+      const size_t n = scene_cells(&s);
+      double *phi = malloc(n * sizeof *phi), *gphi = malloc(n * sizeof *gphi),
+             *solid = malloc(n * sizeof *solid);
+      msc_backend *b = NULL;
+      msc_solids sol;
+      scene_solids(&s, &sol);
+      char name[64];
+      snprintf(name, sizeof name, "%s random%s", s.name, lv ? " 0.9" : "");
+      if (!phi || !gphi || !solid) {
+        failures++;
+      } else {
+        random_phi(&s, lv ? 0.9 : 0.0, 17u + (unsigned)(7 * i + lv), phi);
+        if (gpu->create(&s.lat, &s.plan, 0, &b, &err) || gpu->set_solids(b, &sol, &err) ||
+            gpu->init_fields(b, phi, NULL, &err) || gpu->fetch_field(b, MSC_FIELD_PHI, gphi, &err) ||
+            gpu->fetch_field(b, MSC_FIELD_SOLID, solid, &err)) {
+          printf("%-24s clusters: FAIL (%s)\n", name, err.message);
+          failures++;
+        } else {
+          check_clusters(name, gpu, b, &s, gphi, solid);
+        }
+        if (b) gpu->destroy(b);
+      }
+      free(phi), free(gphi), free(solid), free(s.phi);
+    }
+}
 
 static double now(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
-
-static int failures = 0;
 
 #define TRY(call)                                                                                            \
   do {                                                                                                       \
@@ -75,6 +234,7 @@ typedef struct run_out {
   double *force; /* 18 per sphere: force, pressure part, viscous part, torque, coupling force and torque */
   double applied[2];
   double seconds;
+  int ccl; /* in: also compare the device clusters with the CPU flood fill (GPU runs) */
 } run_out;
 
 static void run_free(run_out *o) {
@@ -99,6 +259,8 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   TRY(ops->fetch_field(b, MSC_FIELD_PRESSURE, o->p, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_VELOCITY, o->u, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_SOLID, o->solid, &err));
+  if (o->ccl && s->plan.phase_field && ops != &msc_backend_cpu)
+    check_clusters(s->name, ops, b, s, o->phi, o->solid);
   double *f = calloc((size_t)(ns ? ns : 1) * 18, sizeof(double));
   if (!f) return -1;
   msc_reduction r;
@@ -120,13 +282,32 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   return 0;
 }
 
-/* the scene's protocol on one backend; optional checkpoint at steps/2 (blob returned) */
-static int run_scene(const msc_backend_ops *ops, gpu_scene *s0, run_out *o, void **blob, size_t *blob_size) {
+/* the checkpoint step: odd (see the header) */
+static long ckpt_step(const gpu_scene *s) {
+  return s->steps / 2 | 1;
+}
+
+/* inplace: the GPU's streaming (ignored on the CPU); -1 leaves the backend's default */
+static int set_streaming(const msc_backend_ops *ops, msc_backend *b, int inplace) {
+  msc_error err;
+  if (ops == &msc_backend_cpu || inplace < 0) return 0;
+  TRY(msc_cuda_set_streaming(b, inplace, &err));
+  return 0;
+}
+
+/* the scene's protocol on one backend; optional checkpoint at ckpt_step (blob returned) */
+static int run_scene(const msc_backend_ops *ops, int inplace, gpu_scene *s0, run_out *o, void **blob,
+                     size_t *blob_size) {
   msc_error err;
   gpu_scene s = *s0;
   msc_backend *b = NULL;
   const double t0 = now();
+  const long half = ckpt_step(&s);
   TRY(ops->create(&s.lat, &s.plan, 0, &b, &err));
+  if (set_streaming(ops, b, inplace)) {
+    ops->destroy(b);
+    return -1;
+  }
   msc_solids sol;
   scene_solids(&s, &sol);
   int rc = -1;
@@ -141,7 +322,7 @@ static int run_scene(const msc_backend_ops *ops, gpu_scene *s0, run_out *o, void
       const long at = (vc + 1) * s.steps / 3;
       if (chunk > at - done) chunk = at - done;
     }
-    if (blob && done < s.steps / 2 && chunk > s.steps / 2 - done) chunk = s.steps / 2 - done;
+    if (blob && done < half && chunk > half - done) chunk = half - done;
     if (ops->step(b, chunk, &err)) goto fail;
     done += chunk;
     if (s.moving && done < s.steps) {
@@ -154,7 +335,7 @@ static int run_scene(const msc_backend_ops *ops, gpu_scene *s0, run_out *o, void
       if (ops->change_volume(b, vc == 0 ? s.dv : -0.5 * s.dv, &o->applied[vc], &err)) goto fail;
       vc++;
     }
-    if (blob && done == s.steps / 2 && !*blob && ops->save_state(b, blob, blob_size, &err)) goto fail;
+    if (blob && done == half && !*blob && ops->save_state(b, blob, blob_size, &err)) goto fail;
   }
   if (collect(ops, b, &s, o)) goto done;
   o->seconds = now() - t0;
@@ -168,15 +349,20 @@ done:
 }
 
 /* restores blob on ops and runs the second half of the scene */
-static int resume(const msc_backend_ops *ops, gpu_scene *s, const void *blob, size_t size, run_out *o) {
+static int resume(const msc_backend_ops *ops, int inplace, gpu_scene *s, const void *blob, size_t size,
+                  run_out *o) {
   msc_error err;
   msc_backend *b = NULL;
   TRY(ops->create(&s->lat, &s->plan, 0, &b, &err));
   msc_solids sol;
   scene_solids(s, &sol);
   int rc = -1;
+  if (set_streaming(ops, b, inplace)) {
+    ops->destroy(b);
+    return -1;
+  }
   if (ops->set_solids(b, &sol, &err) || ops->load_state(b, blob, size, &err) ||
-      ops->step(b, s->steps - s->steps / 2, &err)) {
+      ops->step(b, s->steps - ckpt_step(s), &err)) {
     fprintf(stderr, "%s resume on %s: %s\n", s->name, ops->name, err.message);
   } else {
     rc = collect(ops, b, s, o);
@@ -246,32 +432,44 @@ int main(int argc, char **argv) {
       continue;
     }
     const int ckpt = k == 0 || k == 5;
-    run_out c = {0}, g = {0};
-    void *blob = NULL, *cblob = NULL;
-    size_t bsize = 0, cbsize = 0;
-    if (run_scene(&msc_backend_cpu, &s, &c, ckpt ? &cblob : NULL, &cbsize) ||
-        run_scene(gpu, &s, &g, ckpt ? &blob : NULL, &bsize)) {
+    run_out c = {0}, g = {0}, ab = {0};
+    g.ccl = 1; /* after the scene, on the in-place GPU run */
+    void *blob = NULL, *cblob = NULL, *abblob = NULL;
+    size_t bsize = 0, cbsize = 0, absize = 0;
+    if (run_scene(&msc_backend_cpu, -1, &s, &c, ckpt ? &cblob : NULL, &cbsize) ||
+        run_scene(gpu, 1, &s, &g, ckpt ? &blob : NULL, &bsize) ||
+        run_scene(gpu, 0, &s, &ab, ckpt ? &abblob : NULL, &absize)) {
       printf("%-24s FAIL: a backend returned an error\n", s.name);
       failures++;
     } else {
-      printf("%-24s %6ld %9.2f %9.2f\n", s.name, s.steps, c.seconds, g.seconds);
+      printf("%-24s %6ld %9.2f %9.2f (in place) %9.2f (A/B)\n", s.name, s.steps, c.seconds, g.seconds,
+             ab.seconds);
       compare(&s, "", &g, &c, TOL);
+      compare(&s, " a/b", &ab, &c, TOL);
+      compare(&s, " inplace=a/b", &g, &ab, 0.0); /* the same arithmetic: bit for bit */
       if (ckpt) {
-        run_out gr = {0}, cr = {0};
-        if (resume(gpu, &s, blob, bsize, &gr) || resume(&msc_backend_cpu, &s, blob, bsize, &cr)) {
+        const int same = bsize == absize && memcmp(blob, abblob, bsize) == 0;
+        if (!same) failures++;
+        printf("%-24s checkpoint at step %ld: in-place blob %s the A/B blob (%zu bytes)  %s\n", s.name,
+               ckpt_step(&s), same ? "==" : "!=", bsize, same ? "ok" : "FAIL");
+        run_out gr = {0}, gab = {0}, cr = {0};
+        if (resume(gpu, 1, &s, blob, bsize, &gr) || resume(gpu, 0, &s, blob, bsize, &gab) ||
+            resume(&msc_backend_cpu, -1, &s, blob, bsize, &cr)) {
           printf("%-24s FAIL: resume from a GPU checkpoint failed\n", s.name);
           failures++;
         } else {
-          compare(&s, " gpu>gpu", &gr, &g, 0.0); /* restore continues bit-identically */
+          compare(&s, " gpu>gpu", &gr, &g, 0.0);      /* restore continues bit-identically */
+          compare(&s, " gpu>gpu a/b", &gab, &g, 0.0); /* and on the A/B path */
           compare(&s, " gpu>cpu", &cr, &c, TOL);
         }
-        run_free(&gr), run_free(&cr);
+        run_free(&gr), run_free(&gab), run_free(&cr);
       }
     }
-    free(blob), free(cblob);
-    run_free(&c), run_free(&g);
+    free(blob), free(cblob), free(abblob);
+    run_free(&c), run_free(&g), run_free(&ab);
     free(s.phi);
   }
+  if (only < 0 && gpu != &msc_backend_cpu) ccl_random(gpu);
   printf("%s: %d comparison(s) failed\n", failures ? "FAIL" : "PASS", failures);
   return failures ? 1 : 0;
 }

@@ -12,6 +12,55 @@
 
 #include "scenes.h"
 
+/* engine/cuda/cuda_info.h (not on this test's include path) */
+int msc_cuda_set_streaming(msc_backend *b, int inplace, msc_error *err);
+size_t msc_cuda_bytes_per_cell_memory(const msc_backend *b);
+
+/* Device memory a two-phase 128^3 backend takes (the driver's free memory before and after create +
+ * init_fields), per cell: in place (the default) one copy of g and h, 216 B/cell counted; A/B two copies,
+ * 424. The measured in-place figure must be within 10 % of the counted one (the rest: reduction buffers, the
+ * halo of phi, the allocator's granularity) and below 0.6 of the A/B one. Measured after a warm-up pass. */
+static int memory_check(const msc_backend_ops *gpu) {
+  double per[2] = {0, 0};
+  size_t counted[2] = {0, 0};
+  /* pass 0 warms up (kernel modules load on first launch and take device memory): not counted */
+  for (int pass = 0; pass < 3; pass++) {
+    const int inplace = pass < 2;
+    gpu_scene t;
+    memset(&t, 0, sizeof t);
+    scene_lat(&t.lat, 128, 128, 128, 2, 1000, 0.1, 0.1);
+    scene_plan(&t);
+    const size_t n = scene_cells(&t);
+    double *phi = calloc(n, sizeof *phi);
+    msc_device_info d0, d1;
+    msc_error err;
+    msc_backend *b = NULL;
+    if (!phi || msc_cuda_devices(&d0, 1) < 1 || gpu->create(&t.lat, &t.plan, 0, &b, &err) ||
+        msc_cuda_set_streaming(b, inplace, &err) || gpu->init_fields(b, phi, NULL, &err) ||
+        msc_cuda_devices(&d1, 1) < 1) {
+      printf("memory check: FAIL (%s)\n", phi ? err.message : "out of memory");
+      if (b) gpu->destroy(b);
+      free(phi);
+      return 1;
+    }
+    if (pass == 0) {
+      gpu->destroy(b);
+      free(phi);
+      continue;
+    }
+    per[inplace] = ((double)d0.memory_free - (double)d1.memory_free) / (double)n;
+    counted[inplace] = msc_cuda_bytes_per_cell_memory(b);
+    gpu->destroy(b);
+    free(phi);
+  }
+  const int ok = counted[1] == 19 * 8 + 7 * 8 + 8 && counted[0] == 2 * (19 + 7) * 8 + 8 &&
+                 fabs(per[1] - (double)counted[1]) <= 0.1 * (double)counted[1] && per[1] < 0.6 * per[0];
+  printf("memory per cell, 128^3 two-phase: in place %.1f B measured (%zu counted), A/B %.1f B measured (%zu "
+         "counted) %s\n",
+         per[1], counted[1], per[0], counted[0], ok ? "ok" : "FAIL");
+  return ok ? 0 : 1;
+}
+
 int main(void) {
   const msc_backend_ops *gpu = msc_backend_cuda();
   msc_device_info dev[1];
@@ -53,6 +102,7 @@ int main(void) {
     failures += !refused;
     if (!refused) gpu->destroy(b);
   }
+  failures += memory_check(gpu);
   const double radii[3] = {8, 12, 16};
   const int L = 64;
   printf("%-10s %6s %12s %12s %9s %12s %10s\n", "R", "steps", "dp", "2 sigma/R", "rel.err", "vol drift",

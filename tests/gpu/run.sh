@@ -50,9 +50,11 @@ check() {
   ran+=("$name")
 }
 b=$bundle/bin
-check equivalence 150 "$b/gpu_cpu_equivalence"
+# CPU = GPU for in-place and A/B streaming, in place = A/B bit for bit, checkpoints at an odd step, device
+# clusters = CPU flood fill
+check equivalence 300 "$b/gpu_cpu_equivalence"
 # shellcheck disable=SC2086
-check bench 200 "$b/gpu_bench" --markdown "$out/RESULTS-gpu.md" --commit "$commit" ${MSC_BENCH_ARGS:-}
+check bench 300 "$b/gpu_bench" --markdown "$out/RESULTS-gpu.md" --commit "$commit" ${MSC_BENCH_ARGS:-}
 check sanity 60 "$b/gpu_sanity"
 # the physics tests' own pass criteria on the GPU (bridge_sim.c: BRIDGE_BACKEND=cuda)
 BRIDGE_BACKEND=cuda check doublet 90 "$b/physics_bridge_doublet"
@@ -81,5 +83,12 @@ for t in "${ran[@]}"; do
     124) s="TIMEOUT" ; fail=1 ;; *) s=FAIL ; fail=1 ;; esac
   printf '%-22s %-6s %s\n' "$t" "$r" "$s"
 done
-[ -f "$out/bench.txt" ] && grep -E '^ *(128|256|512)\^3' "$out/bench.txt"
+[ -f "$out/bench.txt" ] && grep -E '^ *(128|256|512|640)\^3' "$out/bench.txt"
+if [ -f "$out/equivalence.txt" ]; then
+  # the parts of issue 8 (session 3): each line ends in ok or FAIL
+  for what in "inplace=a/b" "a/b " "checkpoint at step" "gpu>gpu a/b" "clusters"; do
+    printf '%-22s ok %4d  FAIL %4d\n' "$what" "$(grep -F "$what" "$out/equivalence.txt" | grep -c ' ok')" \
+      "$(grep -F "$what" "$out/equivalence.txt" | grep -c 'FAIL')"
+  done
+fi
 exit $fail

@@ -227,7 +227,8 @@ static inline int scene_make(int k, gpu_scene *s) {
     s->spheres[0].angular_velocity[2] = 0.002;
     s->spheres[0].contact_angle_deg = 70;
     s->moving = 1;
-    s->resolid = 10;
+    s->resolid =
+        11; /* odd: in place, each set_solids meets the ODD layout (the link swap with the old map) */
     s->phi = scene_fill_phi(s, sdf_layer);
     s->steps = 300;
     break;

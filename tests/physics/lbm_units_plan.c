@@ -67,6 +67,9 @@ int main(void) {
   const double pad = (double)(96 + 2) * 50 * 50 / (96.0 * 48 * 48);
   CHECK(plan.bytes_per_cell == (size_t)ceil(2 * 19 * 8 + 2 * 7 * 8 + 8 * pad + 5), "bytes/cell %zu",
         plan.bytes_per_cell);
+  /* the CUDA backend streams in place: one copy of g and h, + the 4-byte link mask (cuda, issue 8) */
+  CHECK(plan.bytes_per_cell_cuda == (size_t)ceil(19 * 8 + 7 * 8 + 8 * pad + 9), "cuda bytes/cell %zu",
+        plan.bytes_per_cell_cuda);
 
   /* refusals: tau_liquid too small, density ratio beyond 1000, W too thin; all named in one message */
   s.numerics.tau_liquid = 0.501;
@@ -89,6 +92,7 @@ int main(void) {
   REQUIRE(msc_plan_make(&s, &lat, &plan, &err) == 0, "%s", err.message);
   CHECK(plan.lattice && !plan.phase_field && !plan.solids && !plan.wetting, "single phase plan");
   CHECK(plan.bytes_per_cell == 2 * 19 * 8, "single phase bytes/cell %zu", plan.bytes_per_cell);
+  CHECK(plan.bytes_per_cell_cuda == 19 * 8, "single phase cuda bytes/cell %zu", plan.bytes_per_cell_cuda);
   msc_backend *b;
   REQUIRE(msc_backend_cpu.create(&lat, &plan, 0, &b, &err) == 0, "%s", err.message);
   CHECK(msc_backend_cpu.fetch_field(b, MSC_FIELD_PHI, NULL, &err) != 0,

@@ -25,7 +25,7 @@ json_t *msc_lattice_params_to_json(const msc_lattice_params *lat);
 /* {"ok": bool, "items": [{"quantity", "value", "relation", "limit", "ok", "note"}]} */
 json_t *msc_stability_to_json(const msc_stability *st);
 /* {"modules": {"lattice": bool, ...}, "q_hydro", "q_phase", "snapshot_fields": [..], "cells",
- *  "bytes_per_cell", "bytes_total", "dem_bytes"} */
+ *  "bytes_per_cell", "bytes_per_cell_cuda", "bytes_total", "dem_bytes"} */
 json_t *msc_plan_to_json(const msc_plan *plan);
 /* {"backend", "steps_estimate", "lattice": {...}, "stability": {...}, "plan": {...}} */
 json_t *msc_run_report_to_json(const msc_run_report *report);

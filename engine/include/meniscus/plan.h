@@ -32,6 +32,10 @@ typedef struct msc_plan {
   size_t bytes_per_cell; /* all lattice buffers of the chosen backend layout */
   size_t bytes_total;    /* lattice + grains + records in flight */
   size_t dem_bytes;
+  /* added (cuda, issue 8): lattice buffers per cell of the CUDA backend: one copy of each population set
+   * (in-place streaming, docs/cuda.md; two with moving solids), the padded phi, solid map + owner + link mask
+   * (9 bytes); the CPU's bytes_per_cell keeps two copies (A/B) */
+  size_t bytes_per_cell_cuda;
 } msc_plan;
 
 int msc_plan_make(const msc_scene *scene, const msc_lattice_params *lat, msc_plan *plan, msc_error *err);

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The triplet examples of issue 4 to the end on the CUDA backend: api/examples/triplet-merge*.json (theta 20,
+# 40, 50 deg) and triplet-cycle.json, snapshots left out so the results files stay small enough to come back
+# from the device machine ($OUT/<name>.h5, series and stage ends); read them with
+#   /usr/bin/python3 bench/triplet_report.py DIR
+#   tests/gpu/examples.sh [BUNDLE_DIR] [EXAMPLE ...]
+set -uo pipefail
+root=$(cd "$(dirname "$0")/../.." && pwd)
+bundle=${1:-$root/.gpu}
+shift || true
+out=${OUT:-${TMPDIR:-/tmp}/meniscus-gpu-out}
+mkdir -p "$out"
+names=("$@")
+[ ${#names[@]} -gt 0 ] || names=(triplet-merge-theta20 triplet-merge-theta40 triplet-merge triplet-cycle)
+for name in "${names[@]}"; do
+  python3 - "$root/api/examples/$name.json" "$out/$name.json" <<'PYEOF'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s.setdefault("record", {}).pop("snapshots", None)
+json.dump(s, open(sys.argv[2], "w"), indent=1)
+PYEOF
+  t0=$SECONDS
+  timeout "${MSC_EXAMPLE_S:-150}" "$bundle/bin/meniscus" run "$out/$name.json" -o "$out/$name.h5" --device cuda \
+    2>"$out/$name.log"
+  echo "$name: rc $?, $((SECONDS - t0)) s; $(tail -n 2 "$out/$name.log" | tr '\n' ' ')"
+  rm -f "$out/$name.json" "$out/$name.log"
+done
