@@ -101,9 +101,8 @@ __global__ void __launch_bounds__(FORCE_THREADS)
           /* the capillary stress extrapolated; the exchange at the fluid node (the coupling force) */
           const double cap0 = t0.total[d] - t0.exchange[d], cap1 = t1.total[d] - t1.exchange[d];
           lc[d] = t0.exchange[d] + 1.5 * cap0 - 0.5 * cap1;
-          /* reported: the coupling force with the pressure part moved to the wall point (docs/model.md 7; the
-           * whole exchange extrapolated gave half the drag of a moving sphere, docs/stability.md Owed 15) */
-          lt.total[d] = lc[d] + (lt.pressure[d] - t0.pressure[d]);
+          /* reported: every link term extrapolated (the CPU's forces.c says why; Owed 15) */
+          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
         }
       }
     }
