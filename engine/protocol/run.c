@@ -203,10 +203,10 @@ int msc_run_refresh_solid(msc_run_ctx *c, msc_error *err) {
 }
 
 static int start_lattice(msc_run_ctx *c, msc_error *err) {
-  if (c->ops->create(&c->lat, &c->plan,
-                     c->opt->device_index >= 0 ? c->opt->device_index : c->scene.device.index, &c->backend,
-                     err))
-    return -1;
+  /* "cuda" or "auto" without an index (index -1) means the first device; the CPU backend ignores it */
+  int device_index = c->opt->device_index >= 0 ? c->opt->device_index : c->scene.device.index;
+  if (device_index < 0) device_index = 0;
+  if (c->ops->create(&c->lat, &c->plan, device_index, &c->backend, err)) return -1;
   if (msc_run_build_solids(c, err)) return -1;
   /* also without a solid map: set_solids carries the contact angles of wall domain faces (plan.wetting) */
   if ((c->plan.solids || c->plan.wetting) && c->ops->set_solids(c->backend, &c->solids, err)) return -1;
