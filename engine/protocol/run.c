@@ -373,7 +373,9 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
   if (c->plan.lattice && start_lattice(c, err)) return -1;
   c->cur.magic = MSC_CURSOR_MAGIC;
   c->cur.prev_suction = NAN;
-  if (c->opt->resume && msc_run_restore(c, err)) return -1;
+  /* the observation is not part of the checkpoint but the next stage's start reads it (the liquid volume a
+   * condense/evaporate step changes from): take it again from the restored state, as it was at the stop */
+  if (c->opt->resume && (msc_run_restore(c, err) || msc_run_observe(c, err))) return -1;
   if (open_results(c, err)) return -1;
   c->wall_start = c->wall_last_checkpoint = msc_wall_seconds();
   msc_run_log(c, "run on %s: %d x %d x %d cells, %d grains, %d stages, dt %.3g s%s", c->device_name,
