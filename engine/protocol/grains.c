@@ -97,9 +97,6 @@ int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
   copy_grain_state(c);
   if (finish_withdrawn_walls(c, err)) return -1;
   if (msc_run_build_solids(c, err)) return -1;
-  const double *omega = msc_dem_angular_velocities(c->dem);
-  for (int g = 0; g < c->n_grains; g++)
-    for (int a = 0; a < 3; a++) c->spheres[g].angular_velocity[a] = omega[3 * g + a] * c->lat.dt_si;
   return c->ops->set_solids(c->backend, &c->solids, err);
 }
 

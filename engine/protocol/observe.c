@@ -109,6 +109,8 @@ int msc_run_observe(msc_run_ctx *c, msc_error *err) {
     memcpy(c->velocity_si, vel, sizeof(double) * 3 * (size_t)c->n_grains);
   }
   if (c->plan.lattice) {
+    /* moving grains: the clusters and the suction read the solid map as it is now, not as it started */
+    if (c->plan.moving_solids && msc_run_refresh_solid(c, err)) return -1;
     if (observe_fluid(c, err)) return -1;
   } else {
     memset(o, 0, sizeof *o);

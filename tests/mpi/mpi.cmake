@@ -92,12 +92,12 @@ if(TARGET meniscus_mpi)
   # resumed on another rank count is refused (tests/mpi/ranks_checkpoint.sh)
   add_test(NAME mpi_ranks_checkpoint
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_checkpoint.sh ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint.json)
-  # The same with a free grain crossing the slab faces (DEM state, moving solids): known defect, a resume of
-  # this spec is not bit-identical on one rank either (`meniscus run`; docs/stability.md "Owed")
+  # The same with a free grain crossing the slab faces (DEM state, moving solids; was docs/stability.md Owed 20:
+  # the records read the solid map the grains started with, a resume the current one)
   add_test(NAME mpi_ranks_checkpoint_moving
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_checkpoint.sh
                    ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint-moving.json)
-  set_tests_properties(mpi_ranks_checkpoint_moving PROPERTIES LABELS "mpi;known_defect" TIMEOUT 600 PROCESSORS 2
+  set_tests_properties(mpi_ranks_checkpoint_moving PROPERTIES LABELS "mpi" TIMEOUT 600 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
   # meniscusd runs a "ranks": 2 job through mpirun end to end, and cancels one (server/mpi_job.c)
   add_test(NAME mpi_daemon_ranks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_ranks.sh)

@@ -130,6 +130,18 @@ static bool same_row(const digest *a, const digest *b) {
          strcmp(a->name, b->name) == 0 && memcmp(a->v, b->v, sizeof a->v) == 0;
 }
 
+/* the first value that differs, for the log */
+static void explain(const digest *got, const digest *want) {
+  for (int i = 0; i < ROW_DOUBLES; i++)
+    if (memcmp(&got->v[i], &want->v[i], sizeof got->v[i]) != 0) {
+      fprintf(stderr, "  value %d of the row: %.17g resumed vs %.17g uninterrupted\n", i, got->v[i],
+              want->v[i]);
+      return;
+    }
+  fprintf(stderr, "  step %ld vs %ld, clusters %d/%d vs %d/%d, regime %d vs %d\n", got->step, want->step,
+          got->n_liquid, got->n_gas, want->n_liquid, want->n_gas, got->regime, want->regime);
+}
+
 int main(int argc, char **argv) {
   REQUIRE(argc == 2, "usage: run_resume_windows SPEC.json");
   msc_scene scene;
@@ -173,6 +185,8 @@ int main(int argc, char **argv) {
     for (int j = 0; j < b.n && i < full.n; j++, i++)
       if (first_bad < 0 && !same_row(&b.rows[j], &full.rows[i])) first_bad = i;
     const bool same = first_bad < 0 && a.n + b.n == full.n;
+    if (first_bad >= 0)
+      explain(first_bad < a.n ? &a.rows[first_bad] : &b.rows[first_bad - a.n], &full.rows[first_bad]);
     CHECK(
         same,
         "stop after record %d (step %ld): resumed rows differ from row %d (%s %ld '%s'), %d + %d rows vs %d",
