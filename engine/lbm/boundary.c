@@ -52,6 +52,16 @@ static int local_first(const msc_lbm *b, int d, int k) {
   return l;
 }
 
+/* the local plane that holds the lowest whole-lattice plane (the first of them): 0 unless this lattice is a
+ * window across the periodic seam of z (mpi) */
+static int seam_plane(const msc_lbm *b) {
+  if (b->geo_period[2] <= 0) return 0;
+  int best = 0;
+  for (int z = 1; z < b->nz; z++)
+    if (msc_lbm_pos(b, 2, z) < msc_lbm_pos(b, 2, best)) best = z;
+  return best;
+}
+
 /* Marks the cells whose centre lies inside sphere s (minimum image), looping over its bounding box only.
  * Called for s = ns-1 down to 0 after the planes, so a cell gets the lowest-index sphere that holds it, and
  * spheres win over planes: the same owner as testing every sphere, then every plane, at every cell. The box
@@ -189,26 +199,58 @@ static double book_covered(msc_lbm *b, const msc_velset *vp, int x, int y, int z
 
 /* Spreads phase content dm_total over the fluid in proportion to phi (1 - phi) (the interface band, so the
  * liquid a grain displaced moves the interfaces, as in docs/model.md section 8), over all fluid cells in
- * equal shares when there is no interface. */
-static void spread_over_interface(msc_lbm *b, const msc_velset *vp, double dm_total) {
-  const size_t n = b->n;
-  double wsum = 0;
-  size_t fluid = 0;
-  for (size_t c = 0; c < n; c++) {
-    if (b->kind[c] == MSC_CELL_SOLID) continue;
-    const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
-    wsum += p * (1.0 - p);
-    fluid++;
-  }
-  for (size_t c = 0; c < n && fluid; c++) {
-    if (b->kind[c] == MSC_CELL_SOLID) continue;
-    const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
-    const double share = wsum > 1e-12 ? p * (1.0 - p) / wsum : 1.0 / (double)fluid;
-    add_phase_content(b, vp, c, dm_total * share);
-  }
+ * equal shares when there is no interface. Split at its sums (over planes, z-major: the order of a loop over
+ * the cell index), so that a chain over ranks adds them as one rank does (docs/stability.md item 19). */
+void msc_lbm_spread_sums(const msc_lbm *b, int z_lo, int z_hi, double *wsum, double *fluid) {
+  double w = *wsum, f = *fluid;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        const size_t c = msc_lbm_idx(b, x, y, z);
+        if (b->kind[c] == MSC_CELL_SOLID) continue;
+        const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
+        w += p * (1.0 - p);
+        f += 1;
+      }
+  *wsum = w;
+  *fluid = f;
+}
+
+void msc_lbm_spread_apply(msc_lbm *b, int z_lo, int z_hi, double dm_total, double wsum, double fluid) {
+  if (fluid <= 0) return;
+  msc_velset vp;
+  msc_velset_get(b->lat.phase_lattice, &vp);
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        const size_t c = msc_lbm_idx(b, x, y, z);
+        if (b->kind[c] == MSC_CELL_SOLID) continue;
+        const double p = fmin(fmax(phase_content(b, c), 0.0), 1.0);
+        const double share = wsum > 1e-12 ? p * (1.0 - p) / wsum : 1.0 / fluid;
+        add_phase_content(b, &vp, c, dm_total * share);
+      }
+}
+
+bool msc_lbm_book_planes(msc_lbm *b, const uint8_t *old_kind, int z_lo, int z_hi, double *stranded) {
+  msc_velset vp;
+  msc_velset_get(b->lat.phase_lattice, &vp);
+  bool booked = false;
+  double left = *stranded;
+  for (int z = z_lo; z < z_hi; z++)
+    for (int y = 0; y < b->ny; y++)
+      for (int x = 0; x < b->nx; x++) {
+        const size_t c = msc_lbm_idx(b, x, y, z);
+        if (old_kind[c] != MSC_CELL_SOLID && b->kind[c] == MSC_CELL_SOLID) {
+          left += book_covered(b, &vp, x, y, z);
+          booked = true;
+        }
+      }
+  *stranded = left;
+  return booked;
 }
 
 int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
+  b->booking_pending = false;
   const int ns = solids ? solids->n_spheres : 0, np = solids ? solids->n_planes : 0;
   for (int d = 0; d < 3; d++)
     for (int s = 0; s < 2; s++)
@@ -276,7 +318,13 @@ int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
       }
   if (had_map) {
     bool changed = false;
-    for (int z = 0; z < nz; z++)
+    /* a refill takes phase content from its donors, so the refills' order matters: it is z-major over the
+     * whole lattice. A window across the periodic seam (mpi, docs/stability.md item 19) holds the last
+     * planes of the whole lattice before its first ones: it starts at its lowest whole-lattice plane and
+     * wraps. One lattice (and a window off the seam) starts at 0. */
+    const int z_first = seam_plane(b);
+    for (int zi = 0; zi < nz; zi++) {
+      const int z = (z_first + zi) % nz;
       for (int y = 0; y < ny; y++)
         for (int x = 0; x < nx; x++) {
           const size_t c = msc_lbm_idx(b, x, y, z);
@@ -285,22 +333,21 @@ int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err) {
             changed = true;
           }
         }
-    if (b->two_phase) {
-      msc_velset vp;
-      msc_velset_get(b->lat.phase_lattice, &vp);
+    }
+    if (b->two_phase && b->booking_old_kind) {
+      /* a window of a decomposition: its owner books the covered cells in a chain over the ranks */
+      memcpy(b->booking_old_kind, old_kind, n);
+      b->booking_pending = true;
+    } else if (b->two_phase) {
       double stranded = 0;
-      for (int z = 0; z < nz; z++)
-        for (int y = 0; y < ny; y++)
-          for (int x = 0; x < nx; x++) {
-            const size_t c = msc_lbm_idx(b, x, y, z);
-            if (old_kind[c] != MSC_CELL_SOLID && b->kind[c] == MSC_CELL_SOLID) {
-              stranded += book_covered(b, &vp, x, y, z);
-              changed = true;
-            }
-          }
+      if (msc_lbm_book_planes(b, old_kind, 0, nz, &stranded)) changed = true;
       /* what the neighbours had no room for, or a covered cell with no fluid neighbour (a pore closed in one
        * step): to the interfaces */
-      if (stranded != 0.0) spread_over_interface(b, &vp, stranded);
+      if (stranded != 0.0) {
+        double wsum = 0, fluid = 0;
+        msc_lbm_spread_sums(b, 0, nz, &wsum, &fluid);
+        msc_lbm_spread_apply(b, 0, nz, stranded, wsum, fluid);
+      }
     }
     /* phi is gathered again with the new map, so the next collision sees the booked contents */
     if (changed) b->phi_fresh = false;

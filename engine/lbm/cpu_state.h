@@ -66,6 +66,12 @@ struct msc_backend {
   int origin[3];
   int geo_period[3];
   int kernel_variant; /* MSC_LBM_KERNEL_* of step_bulk.h: 0 = bulk fast path (default), 1 = generic only */
+  /* added (mpi, docs/stability.md item 19): a window of a decomposition books its newly covered cells in a
+   * pass chained over the ranks (subdomain.c), not inside build_solids. When booking_old_kind is set (by
+   * msc_lbm_sub_defer_booking; n bytes, not owned), build_solids copies the solid map from before the move
+   * there and sets booking_pending instead of booking. NULL: build_solids books the whole lattice. */
+  uint8_t *booking_old_kind;
+  bool booking_pending;
 };
 
 typedef struct msc_backend msc_lbm;
@@ -86,6 +92,14 @@ void msc_lbm_fill_ghosts(msc_lbm *b);
 int msc_lbm_build_ghosts(msc_lbm *b, msc_error *err);
 /* boundary.c */
 int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err);
+/* the booking of newly covered cells (old_kind: solid map before the move) split at its whole-lattice order
+ * and sums, for a chain over ranks: book_planes books the covered cells of planes [z_lo, z_hi) in z-major
+ * order, continuing *stranded (what their fluid neighbours had no room for); returns whether any was
+ * booked. spread_sums continues *wsum (sum of p (1 - p)) and *fluid (fluid cells) over the planes;
+ * spread_apply adds each fluid cell of the planes its share of dm_total from the whole lattice's sums. */
+bool msc_lbm_book_planes(msc_lbm *b, const uint8_t *old_kind, int z_lo, int z_hi, double *stranded);
+void msc_lbm_spread_sums(const msc_lbm *b, int z_lo, int z_hi, double *wsum, double *fluid);
+void msc_lbm_spread_apply(msc_lbm *b, int z_lo, int z_hi, double dm_total, double wsum, double fluid);
 void msc_lbm_wall_velocity(const msc_lbm *b, int owner, const double xb[3], double uw[3]);
 /* forces.c */
 void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out);

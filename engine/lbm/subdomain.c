@@ -103,6 +103,35 @@ void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, doub
   *added = s;
 }
 
+void msc_lbm_sub_defer_booking(msc_backend *b, uint8_t *old_kind) {
+  b->booking_old_kind = old_kind;
+}
+
+bool msc_lbm_sub_booking_pending(const msc_backend *b) {
+  return b->booking_pending;
+}
+
+bool msc_lbm_sub_book(msc_backend *b, int z_lo, int z_hi, double *stranded) {
+  if (!b->booking_pending || !b->booking_old_kind) return false;
+  const bool booked = msc_lbm_book_planes(b, b->booking_old_kind, z_lo, z_hi, stranded);
+  if (booked) b->phi_fresh = false;
+  return booked;
+}
+
+void msc_lbm_sub_book_done(msc_backend *b) {
+  b->booking_pending = false;
+}
+
+void msc_lbm_sub_spread_sums(const msc_backend *b, int z_lo, int z_hi, double *wsum, double *fluid) {
+  msc_lbm_spread_sums(b, z_lo, z_hi, wsum, fluid);
+}
+
+void msc_lbm_sub_spread_apply(msc_backend *b, int z_lo, int z_hi, double dm_total, double wsum,
+                              double fluid) {
+  msc_lbm_spread_apply(b, z_lo, z_hi, dm_total, wsum, fluid);
+  b->phi_fresh = false;
+}
+
 void msc_lbm_sub_reduce_start(msc_reduction *out) {
   out->volume_liquid = 0;
   out->volume_fluid = 0;

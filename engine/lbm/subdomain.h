@@ -9,6 +9,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "meniscus/backend.h"
 
@@ -45,6 +46,20 @@ void msc_lbm_sub_phi_update(msc_backend *b);
  * continues *added. */
 void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, double *band);
 void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, double *added);
+
+/* The booking of newly covered cells chained over the ranks (docs/stability.md item 19). defer_booking
+ * gives the window a buffer of one byte a cell (kept by the caller; NULL: book inside set_solids, as one
+ * lattice does); set_solids then keeps the solid map before the move there and leaves the booking pending.
+ * book books the pending covered cells of planes [z_lo, z_hi) in z-major order, continuing *stranded (the
+ * leftover the neighbours had no room for), and returns whether it booked any; book_done ends the pass.
+ * The leftover goes to the interfaces: spread_sums continues the whole lattice's sums over planes,
+ * spread_apply adds each fluid cell of the planes its share of dm_total. */
+void msc_lbm_sub_defer_booking(msc_backend *b, uint8_t *old_kind);
+bool msc_lbm_sub_booking_pending(const msc_backend *b);
+bool msc_lbm_sub_book(msc_backend *b, int z_lo, int z_hi, double *stranded);
+void msc_lbm_sub_book_done(msc_backend *b);
+void msc_lbm_sub_spread_sums(const msc_backend *b, int z_lo, int z_hi, double *wsum, double *fluid);
+void msc_lbm_sub_spread_apply(msc_backend *b, int z_lo, int z_hi, double dm_total, double wsum, double fluid);
 
 /* The record's cell sums over owned planes, continuing out's accumulators (volume_liquid is the phi sum,
  * volume_fluid the cell count, kinetic_energy, max_speed, phi_min/max, finite); phi must be fresh. Start

@@ -14,7 +14,8 @@
  * read only owned phi collide and stream (polled with MPI_Testall between chunks of planes); then the rim
  * planes follow. The local z axis is a wall axis; its faces lie at the far ends of the ghost zone, which the
  * owned planes never read. The record's force sums (moments at x_f - e_a, one plane further) and the refill
- * of uncovered cells (all populations of the neighbours) get a fuller exchange when they need it. */
+ * of uncovered cells (all populations of the neighbours) get a fuller exchange when they need it; the
+ * booking of covered cells runs in a chain over the ranks (book_chained). */
 #include "meniscus/backend_mpi.h"
 
 #include <math.h>
@@ -55,7 +56,8 @@ typedef struct mpi_backend {
   size_t buf_len;
   double *field; /* window-sized buffer for fetch_field (3 components) */
   int *counts, *displs;
-  int ns_global; /* spheres of the last set_solids */
+  int ns_global;     /* spheres of the last set_solids */
+  uint8_t *old_kind; /* the window's solid map before a move, for the chained booking (two fluids, solids) */
   msc_mpi_halo_stats stats;
   size_t bytes_this_step;
   double wait_this_step;
@@ -81,6 +83,7 @@ static void mpi_destroy(msc_backend *bb) {
     free(m->send[i]);
     free(m->recv[i]);
   }
+  free(m->old_kind);
   free(m->field);
   free(m->counts);
   free(m->displs);
@@ -174,6 +177,12 @@ static int mpi_create(const msc_lattice_params *lat, const msc_plan *plan, int d
       fail |= !m->send[i] || !m->recv[i];
     }
   m->field = malloc(3 * m->nlocal * sizeof(double));
+  /* the covered cells are booked in a chain over the ranks (book_chained), not by the window alone */
+  if (P > 1 && m->two_phase && plan->solids) {
+    m->old_kind = malloc(m->nlocal);
+    fail |= !m->old_kind;
+    if (m->old_kind) msc_lbm_sub_defer_booking(m->local, m->old_kind);
+  }
   m->counts = malloc((size_t)P * sizeof(int));
   m->displs = malloc((size_t)P * sizeof(int));
   fail |= !m->field || !m->counts || !m->displs;
@@ -261,7 +270,14 @@ static size_t face_copy(mpi_backend *m, const xspec *s, int side, bool ghost, do
   return at;
 }
 
-enum { TAG_UP = 71, TAG_DOWN = 72 };
+enum {
+  TAG_UP = 71,
+  TAG_DOWN = 72,
+  TAG_BOOK_UP = 74,
+  TAG_BOOK_DOWN = 75,
+  TAG_BOOK_WRAP = 76,
+  TAG_BOOK_WRAP_DOWN = 77
+};
 
 /* An exchange in flight. */
 typedef struct xfer {
@@ -470,14 +486,116 @@ static int plan_phi_depth(mpi_backend *m, msc_error *err) {
   return 0;
 }
 
+/* copies every population of h on local planes [z, z + d) into buf (to_buf) or back; returns the doubles */
+static size_t h_planes(mpi_backend *m, int z, int d, double *buf, bool to_buf) {
+  int qp = 0;
+  size_t n = 0, at = 0;
+  double *h = msc_lbm_sub_dist(m->local, 1, &qp, &n);
+  const size_t len = (size_t)d * m->plane;
+  for (int a = 0; a < qp; a++) {
+    double *p = h + (size_t)a * n + (size_t)z * m->plane;
+    if (to_buf)
+      memcpy(buf + at, p, len * sizeof(double));
+    else
+      memcpy(p, buf + at, len * sizeof(double));
+    at += len;
+  }
+  return at;
+}
+
+/* The booking of the cells a moved solid covered, as one rank does it (docs/stability.md item 19): a covered
+ * cell's gifts depend on the room its fluid neighbours have left after the cells booked before it in z
+ * order, and the leftover goes over the whole lattice's interfaces. So the ranks book in turn, in z order:
+ * rank r takes from rank r - 1 the two planes its booking changed that r reads (r - 1's last plane and r's
+ * first) and the leftover so far, books its owned covered cells (reading and writing one plane beyond each
+ * face), hands its own two face planes and the leftover on to r + 1 and sends back the plane of r - 1 it
+ * changed. On a periodic axis rank 0 books first on one rank too, so its planes next to the lower face
+ * (global nz - 1 and 0) go to the last rank before that books, and come back after. Slabs are at least
+ * MSC_MPI_GHOST_PLANES thick, so no booking reaches two faces. Then the leftover is spread with the sums
+ * chained as the record's are. The window's refill of uncovered cells before it is exact on its owned
+ * planes and one plane beyond (the full exchange of 2 planes in mpi_set_solids). */
+static int book_chained(mpi_backend *m, msc_error *err) {
+  int pending = msc_lbm_sub_booking_pending(m->local), any = 0;
+  int rc = MPI_Allreduce(&pending, &any, 1, MPI_INT, MPI_LOR, m->comm);
+  if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Allreduce", rc);
+  if (!any) return 0;
+  const int P = m->size, r = m->rank;
+  const bool periodic = m->glat.boundary[2] == MSC_BOUNDARY_PERIODIC;
+  int qp = 0;
+  size_t cells = 0;
+  msc_lbm_sub_dist(m->local, 1, &qp, &cells);
+  const size_t len2 = 2 * (size_t)qp * m->plane, len1 = (size_t)qp * m->plane;
+  if (len2 + 1 > m->buf_len || len2 + 1 > (size_t)INT32_MAX)
+    return msc_error_set(err, "", "mpi backend: a booking message of %zu values does not fit its buffer",
+                         len2 + 1);
+  MPI_Request req[2];
+  int nreq = 0;
+  double stranded = 0;
+  /* the bookings before this rank's */
+  if (r > 0) {
+    rc = MPI_Recv(m->recv[0], (int)len2 + 1, MPI_DOUBLE, r - 1, TAG_BOOK_UP, m->comm, MPI_STATUS_IGNORE);
+    if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Recv (booking)", rc);
+    h_planes(m, m->own_lo - 1, 2, m->recv[0], false);
+    stranded = m->recv[0][len2];
+  }
+  if (periodic && r == P - 1) {
+    rc = MPI_Recv(m->recv[1], (int)len2, MPI_DOUBLE, 0, TAG_BOOK_WRAP, m->comm, MPI_STATUS_IGNORE);
+    if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Recv (booking)", rc);
+    h_planes(m, m->own_hi - 1, 2, m->recv[1], false);
+  }
+  msc_lbm_sub_book(m->local, m->own_lo, m->own_hi, &stranded);
+  rc = MPI_SUCCESS;
+  if (r < P - 1) {
+    h_planes(m, m->own_hi - 1, 2, m->send[1], true);
+    m->send[1][len2] = stranded;
+    rc |= MPI_Isend(m->send[1], (int)len2 + 1, MPI_DOUBLE, r + 1, TAG_BOOK_UP, m->comm, &req[nreq++]);
+  }
+  if (periodic && r == 0) {
+    h_planes(m, m->own_lo - 1, 2, m->send[0], true);
+    rc |= MPI_Isend(m->send[0], (int)len2, MPI_DOUBLE, P - 1, TAG_BOOK_WRAP, m->comm, &req[nreq++]);
+  }
+  if (r > 0) {
+    h_planes(m, m->own_lo - 1, 1, m->send[0], true);
+    rc |= MPI_Isend(m->send[0], (int)len1, MPI_DOUBLE, r - 1, TAG_BOOK_DOWN, m->comm, &req[nreq++]);
+  }
+  if (periodic && r == P - 1) {
+    h_planes(m, m->own_hi, 1, m->send[1], true);
+    rc |= MPI_Isend(m->send[1], (int)len1, MPI_DOUBLE, 0, TAG_BOOK_WRAP_DOWN, m->comm, &req[nreq++]);
+  }
+  if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Isend (booking)", rc);
+  /* the bookings after this rank's that changed its owned planes */
+  if (r < P - 1) {
+    rc = MPI_Recv(m->recv[1], (int)len1, MPI_DOUBLE, r + 1, TAG_BOOK_DOWN, m->comm, MPI_STATUS_IGNORE);
+    if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Recv (booking)", rc);
+    h_planes(m, m->own_hi - 1, 1, m->recv[1], false);
+  }
+  if (periodic && r == 0) {
+    rc = MPI_Recv(m->recv[0], (int)len1, MPI_DOUBLE, P - 1, TAG_BOOK_WRAP_DOWN, m->comm, MPI_STATUS_IGNORE);
+    if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Recv (booking)", rc);
+    h_planes(m, m->own_lo, 1, m->recv[0], false);
+  }
+  rc = MPI_Waitall(nreq, req, MPI_STATUSES_IGNORE);
+  if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Waitall (booking)", rc);
+  msc_lbm_sub_book_done(m->local);
+  /* the leftover of the whole lattice, as the last rank has it; spread with chained sums */
+  rc = MPI_Bcast(&stranded, 1, MPI_DOUBLE, P - 1, m->comm);
+  if (rc != MPI_SUCCESS) return mpi_fail(err, "MPI_Bcast (booking)", rc);
+  if (stranded == 0.0) return 0;
+  double v[2] = {0, 0};
+  if (chain_begin(m, v, 2, err)) return -1;
+  msc_lbm_sub_spread_sums(m->local, m->own_lo, m->own_hi, &v[0], &v[1]);
+  if (chain_end(m, v, 2, err)) return -1;
+  msc_lbm_sub_spread_apply(m->local, m->own_lo, m->own_hi, stranded, v[0], v[1]);
+  return 0;
+}
+
 static int mpi_set_solids(msc_backend *bb, const msc_solids *solids, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.set_solids(m->local, solids, err);
   /* the refill of uncovered cells and the booking of covered ones read (and write) every population of the
    * cells next to them, and the booking reads the room left in their neighbours: the 2 planes beyond each
-   * face must hold the owners' current values. (Exact only while no covered cell hands on a leftover: the
-   * booking runs in z order along the covering shell and spreads leftovers over the whole lattice, which a
-   * window cannot see; docs/scale-out.md section 10.) */
+   * face must hold the owners' current values. The window refills; the booking follows in a chain over the
+   * ranks (book_chained: it depends on every cell booked before in z order and on whole-lattice sums). */
   const xspec full = {2, true, true, 0, false};
   if (exchange(m, &full, err)) return -1;
   /* the window knows where it sits (msc_lbm_sub_set_window): the solids go in as the scene has them */
@@ -485,6 +603,7 @@ static int mpi_set_solids(msc_backend *bb, const msc_solids *solids, msc_error *
   if (rc == 0) msc_lbm_sub_keep_links(m->local, m->own_lo, m->own_hi);
   m->ns_global = solids ? solids->n_spheres : 0;
   if (agree(m, rc, err)) return -1;
+  if (m->two_phase && book_chained(m, err)) return -1;
   /* a moved solid that covered or uncovered a cell anywhere makes phi stale on one rank (boundary.c): so it
    * is stale everywhere, as on one rank; the ghost-plane cells the window refilled from planes it does not
    * hold are sent again by their owners before the next step */

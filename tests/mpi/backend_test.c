@@ -126,7 +126,7 @@ int main(int argc, char **argv) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
-  /* --moving: only the scenes with moving solids (a known defect over ranks, docs/stability.md); default: the
+  /* --moving: only the scenes with moving solids (their own test, docs/stability.md item 19); default: the
    * others */
   const bool moving_only = argc > 1 && strcmp(argv[1], "--moving") == 0;
   for (int k = 0;; k++) {

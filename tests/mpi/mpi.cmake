@@ -44,14 +44,13 @@ if(TARGET meniscus_mpi)
   add_executable(mpi_backend_bench ${CMAKE_CURRENT_LIST_DIR}/backend_bench.c)
   target_include_directories(mpi_backend_bench PRIVATE ${CMAKE_CURRENT_LIST_DIR}/../common)
   target_link_libraries(mpi_backend_bench PRIVATE meniscus_mpi meniscus_engine)
-  # The moving sphere (re-solidings every 10 steps) over 2 and 4 ranks: known defect since the booking of
-  # covered cells hands leftovers on in z order and spreads them over the whole lattice (boundary.c, this
-  # session), which a rank's window cannot reproduce (docs/stability.md "Owed")
+  # The moving sphere (re-solidings every 11 steps) over 2 and 4 ranks: identical to one rank since the
+  # booking of covered cells is chained over the ranks in z order (docs/stability.md item 19)
   foreach(np 2 4)
     add_test(NAME mpi_backend_moving_np${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MSC_MPIEXEC_EXTRA} ${MPIEXEC_PREFLAGS}
                      $<TARGET_FILE:mpi_backend> ${MPIEXEC_POSTFLAGS} --moving)
-    set_tests_properties(mpi_backend_moving_np${np} PROPERTIES LABELS "mpi;known_defect" TIMEOUT 300
+    set_tests_properties(mpi_backend_moving_np${np} PROPERTIES LABELS "mpi" TIMEOUT 300
                          PROCESSORS ${np} SKIP_RETURN_CODE 77
                          ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   endforeach()
