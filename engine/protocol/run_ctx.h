@@ -45,11 +45,12 @@ typedef struct msc_cursor {
   double volume_target_lat;
   double residual;
   double prev_suction;
+  double prev_volume_liquid; /* m^3, the last window's (equilibrium residual, docs/protocol.md) */
   bool have_prev;
   double time_si; /* physical time */
 } msc_cursor;
 
-#define MSC_CURSOR_MAGIC 0x4d534331u /* "MSC1" */
+#define MSC_CURSOR_MAGIC 0x4d534332u /* "MSC2": with the volume term */
 
 typedef struct msc_run_ctx {
   const msc_run_options *opt;

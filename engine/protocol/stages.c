@@ -17,6 +17,8 @@
  * windows in a row. */
 #define MSC_RESIDUAL_REF_STEPS 200.0
 #define MSC_CALM_WINDOWS 2 /* consecutive windows below tolerance that count as equilibrium */
+/* and the flow below this capillary number mu_l u_rms / sigma (two fluids; flow_capillary_number) */
+#define MSC_EQUILIBRIUM_CA_MAX 0.05
 
 static int n_segments(const msc_stage *st) {
   switch (st->kind) {
@@ -102,6 +104,10 @@ static double window_residual(msc_run_ctx *c, long steps) {
     }
     if (isfinite(c->obs.suction) && isfinite(c->cur.prev_suction))
       r = fmax(r, fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor));
+    /* the liquid volume (floor 10^-3 R_min^3): a bridge still dissolving or condensing is not at rest */
+    const double volume_floor = 1e-3 * r_min * r_min * r_min;
+    r = fmax(r, fabs(c->obs.volume_liquid - c->cur.prev_volume_liquid) /
+                    fmax(c->obs.volume_liquid, volume_floor));
     r *= per_ref;
   } else {
     /* one fluid or dry: displacement in MSC_RESIDUAL_REF_STEPS steps relative to the smallest radius */
@@ -110,11 +116,25 @@ static double window_residual(msc_run_ctx *c, long steps) {
   }
   if (c->n_grains > 0) memcpy(c->prev_force_si, c->force_si, sizeof(double) * 3 * (size_t)c->n_grains);
   c->cur.prev_suction = c->obs.suction;
+  c->cur.prev_volume_liquid = c->obs.volume_liquid;
   if (!c->cur.have_prev) {
     c->cur.have_prev = true;
     return 1.0;
   }
   return r;
+}
+
+/* The flow as a capillary number mu_l u_rms / sigma, u_rms = sqrt(2 E_kin / (rho_l V_l)) the root-mean-square
+ * speed the fluid's kinetic energy gives the liquid (two fluids; NAN otherwise). At rest only the spurious
+ * currents of the discrete interface remain, and they are local: measured 0.004 on the CI doublet,
+ * 0.018-0.026 on the standing wet assembly (whose fastest cell is at 0.13-0.20), 0.08-0.09 with a grain
+ * flying at 10 m/s (docs/protocol.md, "Equilibrium"). */
+static double flow_capillary_number(const msc_run_ctx *c) {
+  if (!c->plan.lattice || !c->plan.phase_field || !(c->scene.surface_tension > 0)) return NAN;
+  const double volume_cells = c->obs.volume_liquid / c->lat.volume_scale_si;
+  if (!(volume_cells > 0)) return NAN;
+  const double u_rms_lat = sqrt(2.0 * c->obs.kinetic_energy / (c->lat.rho_liquid_lat * volume_cells));
+  return c->scene.liquid.viscosity * u_rms_lat * c->lat.velocity_scale_si / c->scene.surface_tension;
 }
 
 static int check_divergence(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
@@ -260,11 +280,21 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
   double within;
   bool done;
   if (to_equilibrium) {
-    c->cur.calm_windows = c->cur.residual < tol && !walls_withdrawing(c, st) ? c->cur.calm_windows + 1 : 0;
+    const double ca = flow_capillary_number(c);
+    const bool flow_calm = !(ca > MSC_EQUILIBRIUM_CA_MAX); /* NAN (one fluid, dry): the residual decides */
+    c->cur.calm_windows =
+        c->cur.residual < tol && flow_calm && !walls_withdrawing(c, st) ? c->cur.calm_windows + 1 : 0;
     done = c->cur.calm_windows >= MSC_CALM_WINDOWS;
     within = c->cur.residual > 0 ? fmin(1.0, log10(fmax(c->cur.residual, 1e-300)) / log10(tol)) : 1.0;
     if (!done && c->cur.segment_steps >= stage_max_steps(c, st)) {
       *status = MSC_RUN_FAILED;
+      if (!flow_calm)
+        return msc_error_set(
+            err, "",
+            "stage '%s' did not reach equilibrium within %ld steps: the fluid still flows at "
+            "rms capillary number %.3g > %.3g (residual %.3g, tolerance %.3g; raise max_steps, or "
+            "check the stability report)",
+            st->name, c->cur.segment_steps, ca, MSC_EQUILIBRIUM_CA_MAX, c->cur.residual, tol);
       return msc_error_set(
           err, "",
           "stage '%s' did not reach equilibrium within %ld steps: residual %.3g > tolerance %.3g "

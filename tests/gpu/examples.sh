@@ -12,7 +12,10 @@ out=${OUT:-${TMPDIR:-/tmp}/meniscus-gpu-out}
 mkdir -p "$out"
 names=("$@")
 [ ${#names[@]} -gt 0 ] || names=(triplet-merge-theta20 triplet-merge-theta40 triplet-merge triplet-cycle)
-for name in "${names[@]}"; do
+# MSC_EXAMPLE_PARALLEL=1 runs them side by side (each is ~1 M cells, far from filling a GPU; the host-side
+# records run on their own cores), so a short device call holds all four
+one() {
+  local name=$1
   python3 - "$root/api/examples/$name.json" "$out/$name.json" <<'PYEOF'
 import json, sys
 s = json.load(open(sys.argv[1]))
@@ -23,5 +26,10 @@ PYEOF
   timeout "${MSC_EXAMPLE_S:-150}" "$bundle/bin/meniscus" run "$out/$name.json" -o "$out/$name.h5" --device cuda \
     2>"$out/$name.log"
   echo "$name: rc $?, $((SECONDS - t0)) s; $(tail -n 2 "$out/$name.log" | tr '\n' ' ')"
+  grep -E "stage|diverged|error|checkpoint" "$out/$name.log" | grep -v '^\[' >"$out/$name.stages.txt"
   rm -f "$out/$name.json" "$out/$name.log"
+}
+for name in "${names[@]}"; do
+  if [ "${MSC_EXAMPLE_PARALLEL:-0}" = 1 ]; then one "$name" & else one "$name"; fi
 done
+wait
