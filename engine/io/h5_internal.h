@@ -20,6 +20,7 @@ typedef enum msc_job_kind {
   MSC_JOB_STAGE,
   MSC_JOB_SNAPSHOT,
   MSC_JOB_FLUSH,
+  MSC_JOB_OUTCOME, /* data: status '\0' message '\0' */
   MSC_JOB_CLOSE
 } msc_job_kind;
 

@@ -107,6 +107,15 @@ static void set_open_state(msc_h5_writer *w, int state) {
   pthread_mutex_unlock(&w->q.mu);
 }
 
+static int write_outcome(msc_h5_writer *w, const char *data, msc_error *err) {
+  hid_t root = H5Gopen2(w->file, "/", H5P_DEFAULT);
+  if (root < 0) return msc_h5_fail(err, "H5Gopen2", "/ for the run status");
+  int rc = msc_h5_attr_str(root, "run_status", data, err);
+  if (!rc) rc = msc_h5_attr_str(root, "run_message", data + strlen(data) + 1, err);
+  H5Gclose(root);
+  return rc;
+}
+
 static void *writer_main(void *arg) {
   msc_h5_writer *w = arg;
   /* this thread's HDF5 error stack: no automatic printing, msc_h5_fail turns it into messages */
@@ -151,6 +160,10 @@ static void *writer_main(void *arg) {
         break;
       case MSC_JOB_FLUSH:
         rc = flush_file(w, &err);
+        break;
+      case MSC_JOB_OUTCOME:
+        rc = write_outcome(w, job->data, &err);
+        if (!rc) rc = flush_file(w, &err);
         break;
       case MSC_JOB_CLOSE:
         break;
@@ -412,6 +425,19 @@ int msc_h5_flush(msc_h5_writer *w, msc_error *err) {
   if (!w) return msc_error_set(err, "", "msc_h5_flush: no writer");
   msc_job *j = job_new(MSC_JOB_FLUSH, 0, err);
   if (!j) return -1;
+  long t = msc_wqueue_push(&w->q, j);
+  msc_wqueue_wait(&w->q, t);
+  return msc_wqueue_status(&w->q, err);
+}
+
+int msc_h5_set_outcome(msc_h5_writer *w, const char *status, const char *message, msc_error *err) {
+  if (!w) return msc_error_set(err, "", "msc_h5_set_outcome: no writer");
+  const char *st = status ? status : "", *msg = message ? message : "";
+  const size_t ns = strlen(st) + 1, nm = strlen(msg) + 1;
+  msc_job *j = job_new(MSC_JOB_OUTCOME, ns + nm, err);
+  if (!j) return -1;
+  memcpy(j->data, st, ns);
+  memcpy((char *)j->data + ns, msg, nm);
   long t = msc_wqueue_push(&w->q, j);
   msc_wqueue_wait(&w->q, t);
   return msc_wqueue_status(&w->q, err);

@@ -377,6 +377,7 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
    * condense/evaporate step changes from): take it again from the restored state, as it was at the stop */
   if (c->opt->resume && (msc_run_restore(c, err) || msc_run_observe(c, err))) return -1;
   if (open_results(c, err)) return -1;
+  if (msc_h5_set_outcome(c->h5, "running", "", err)) goto close;
   c->wall_start = c->wall_last_checkpoint = msc_wall_seconds();
   msc_run_log(c, "run on %s: %d x %d x %d cells, %d grains, %d stages, dt %.3g s%s", c->device_name,
               c->lat.n[0], c->lat.n[1], c->lat.n[2], c->n_grains, c->scene.n_stages, c->dt_si,
@@ -388,6 +389,16 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
   }
   int rc = msc_run_stages(c, status, err);
   msc_error close_err;
+  msc_error_clear(&close_err);
+  /* how the run ended, in the file itself (a reader of a results file sees a failed or suspended run) */
+  if (rc != 0 && *status == MSC_RUN_SUCCEEDED) *status = MSC_RUN_FAILED;
+  if (msc_h5_set_outcome(c->h5, msc_run_status_name(*status),
+                         *status == MSC_RUN_SUCCEEDED ? "" : err->message, &close_err) &&
+      rc == 0) {
+    *err = close_err;
+    *status = MSC_RUN_FAILED;
+    rc = -1;
+  }
   msc_error_clear(&close_err);
   if (msc_h5_close(c->h5, &close_err) && rc == 0) {
     *err = close_err;

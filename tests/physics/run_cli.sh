@@ -3,7 +3,8 @@
 #  1. `meniscus run` on a tiny doublet writes a complete results file (h5py checks names, units, stage rows);
 #  2. SIGTERM with --checkpoint stops resumable; --resume finishes; the series equal an uninterrupted run's
 #     bit for bit (the CPU backend's restore is bit-identical: docs/results.md);
-#  3. kill -9 mid-run leaves a file that opens and holds every record flushed before the kill.
+#  3. kill -9 mid-run leaves a file that opens and holds every record flushed before the kill;
+#  and the file's run_status attribute says succeeded / suspended / running (killed) in the three cases.
 set -euo pipefail
 cli=$MSC_BUILD_DIR/meniscus
 spec=$MSC_SOURCE_DIR/tests/physics/specs/tiny-doublet.json
@@ -47,6 +48,7 @@ k = c["first"][n - 1]
 g0 = c["grains_first"][k]
 assert kind[k] == 0 and list(c["grains"][g0:g0 + c["n_grains"][k]]) == [0, 1], (kind[k], c["n_grains"][k])
 assert 0 < c["volume"][k] <= f["/series/volume_liquid"][n - 1], c["volume"][k]
+assert f.attrs["run_status"] == "succeeded" and f.attrs["run_message"] == "", dict(f.attrs)
 print("full run: %d records, stage forces on grain 0: %s N" % (n, fx[:, 0]))
 PY
 
@@ -64,6 +66,7 @@ rc=$?
 set -e
 [ $rc -ne 0 ] || { echo "the run finished before SIGTERM reached it: make the spec longer"; exit 1; }
 [ -f "$work/ck.h5" ] || { echo "no checkpoint after SIGTERM"; exit 1; }
+"$py" -c "import h5py,sys; s=h5py.File(sys.argv[1],'r').attrs['run_status']; sys.exit(0 if s == 'suspended' else 'run_status %s after the stop' % s)" "$work/parts.h5"
 "$cli" run "$spec" -o "$work/parts.h5" --quiet --checkpoint "$work/ck.h5" --resume
 "$py" - "$work/full.h5" "$work/parts.h5" <<'PY'
 import sys, h5py, numpy as np
@@ -84,6 +87,7 @@ for group in ["series", "grains", "stress", "stages", "clusters"]:
         assert same, (group, name)
 assert np.array_equal(a["/series/seq"][:], np.arange(a["/series/seq"].shape[0]))
 assert np.array_equal(b["/series/seq"][:], np.arange(b["/series/seq"].shape[0]))
+assert b.attrs["run_status"] == "succeeded", b.attrs["run_status"]
 print("resumed run equals the uninterrupted one bit for bit (%d records)" % a["/series/step"].shape[0])
 PY
 
@@ -102,6 +106,7 @@ f = h5py.File(sys.argv[1], "r")
 n = f["/series/step"].shape[0]
 assert n >= 4, n
 assert np.array_equal(f["/series/seq"][:], np.arange(n))
+assert f.attrs["run_status"] == "running", f.attrs["run_status"]  # killed: never said how it ended
 print("after kill -9 the file opens with %d records" % n)
 PY
 echo "3 passed, 0 failed"

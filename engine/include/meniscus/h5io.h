@@ -51,6 +51,10 @@ int msc_h5_append_stage(msc_h5_writer *w, const msc_stage_result *res, msc_error
 int msc_h5_write_snapshot(msc_h5_writer *w, const msc_snapshot *snap, msc_error *err);
 /* Blocks until everything queued so far is written and flushed. */
 int msc_h5_flush(msc_h5_writer *w, msc_error *err);
+/* How the run stands, as the root attributes run_status ("running", then msc_run_status_name's word at the
+ * end) and run_message (why it ended, "" when it succeeded), written and flushed in order with the records:
+ * a file whose run was killed still says "running" (docs/results.md). */
+int msc_h5_set_outcome(msc_h5_writer *w, const char *status, const char *message, msc_error *err);
 /* Flushes, closes, writes the XDMF sidecar (path + ".xdmf" with the .h5 replaced) and frees. */
 int msc_h5_close(msc_h5_writer *w, msc_error *err);
 /* Appends are asynchronous: a failure in the writer thread (disk full ...) is reported by the next append,
