@@ -263,8 +263,12 @@ int main(int argc, char **argv) {
     fputs(usage_text, argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
-  /* `meniscus COMMAND --help` (any command): the usage on stdout, exit 0, nothing run or sent */
-  for (int i = 2; i < argc; i++)
+  static const char *client_commands[] = {"submit", "jobs", "status", "watch", "result", "cancel"};
+  bool known = strcmp(argv[1], "run") == 0 || strcmp(argv[1], "validate") == 0;
+  for (size_t i = 0; i < sizeof client_commands / sizeof *client_commands; i++)
+    known = known || strcmp(argv[1], client_commands[i]) == 0;
+  /* `meniscus COMMAND --help` (a known command): the usage on stdout, exit 0, nothing run or sent */
+  for (int i = 2; known && i < argc; i++)
     if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
       fputs(usage_text, stdout);
       return 0;
@@ -275,7 +279,6 @@ int main(int argc, char **argv) {
     printf("meniscus %s (commit %s)\n", MSC_VERSION, MSC_GIT_COMMIT);
     return 0;
   }
-  static const char *client_commands[] = {"submit", "jobs", "status", "watch", "result", "cancel"};
   for (size_t i = 0; i < sizeof client_commands / sizeof *client_commands; i++)
     if (strcmp(argv[1], client_commands[i]) == 0) return cli_http_command(argv[1], argc - 2, argv + 2);
   fprintf(stderr, "meniscus: unknown command '%s'\n\n%s", argv[1], usage_text);

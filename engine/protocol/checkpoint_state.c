@@ -60,6 +60,17 @@ int msc_run_restore(msc_run_ctx *c, msc_error *err) {
   memset(&ck, 0, sizeof ck);
   if (msc_checkpoint_read(c->opt->checkpoint_path, &ck, err)) return -1;
   int rc = 0;
+  /* the layout first: a checkpoint of an older version has another cursor, whatever its size says */
+  uint32_t magic = 0;
+  if (ck.run_size >= sizeof magic) memcpy(&magic, ck.run_state, sizeof magic);
+  if (magic != MSC_CURSOR_MAGIC) {
+    rc =
+        msc_error_set(err, "",
+                      "checkpoint %s was written by another version of meniscus (layout %08x, this one reads "
+                      "%08x): run the spec again from the start, without resume",
+                      c->opt->checkpoint_path, (unsigned)magic, (unsigned)MSC_CURSOR_MAGIC);
+    goto done;
+  }
   if (ck.run_size != run_state_size(c)) {
     rc = msc_error_set(err, "",
                        "checkpoint %s does not belong to this spec (run state of %zu bytes, expected %zu)",

@@ -373,6 +373,7 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
   if (c->plan.lattice && start_lattice(c, err)) return -1;
   c->cur.magic = MSC_CURSOR_MAGIC;
   c->cur.prev_suction = NAN;
+  c->cur.prev_n_bodies = -1;
   /* the observation is not part of the checkpoint but the next stage's start reads it (the liquid volume a
    * condense/evaporate step changes from): take it again from the restored state, as it was at the stop */
   if (c->opt->resume && (msc_run_restore(c, err) || msc_run_observe(c, err))) return -1;
@@ -409,6 +410,7 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
   return rc;
 close : {
   msc_error ignored;
+  msc_h5_set_outcome(c->h5, "failed", err->message, &ignored); /* best effort: the file may be what failed */
   msc_h5_close(c->h5, &ignored);
   c->h5 = NULL;
   return -1;

@@ -30,6 +30,8 @@ typedef struct msc_obs {
 } msc_obs;
 
 /* The stage machine's cursor (saved in checkpoints as raw bytes: keep it plain data). */
+#define MSC_RESIDUAL_BODIES 16
+
 typedef struct msc_cursor {
   uint32_t magic;     /* MSC_CURSOR_MAGIC, checks a checkpoint belongs to this layout */
   int stage;          /* index into scene.stages */
@@ -45,12 +47,15 @@ typedef struct msc_cursor {
   double volume_target_lat;
   double residual;
   double prev_suction;
-  double prev_volume_liquid; /* m^3, the last window's (equilibrium residual, docs/protocol.md) */
+  /* the last window's liquid bodies for the equilibrium residual (docs/protocol.md): how many clusters of at
+   * least W^3 cells (-1: none observed), and the volumes (cells) of the MSC_RESIDUAL_BODIES largest */
+  int prev_n_bodies;
+  double prev_body_volume[MSC_RESIDUAL_BODIES];
   bool have_prev;
   double time_si; /* physical time */
 } msc_cursor;
 
-#define MSC_CURSOR_MAGIC 0x4d534332u /* "MSC2": with the volume term */
+#define MSC_CURSOR_MAGIC 0x4d534332u /* "MSC2": with the liquid bodies of the residual */
 
 typedef struct msc_run_ctx {
   const msc_run_options *opt;

@@ -17,16 +17,18 @@ int msc_run_build_solids(msc_run_ctx *c, msc_error *err) {
     c->spheres = calloc((size_t)c->n_grains, sizeof *c->spheres);
     if (!c->spheres) return msc_error_set(err, "", "out of memory for %d grains", c->n_grains);
   }
-  /* with a DEM the grains spin as it integrates them (also right after a restore, before the first step):
-   * the scene's angular velocity is only their start */
+  /* with a DEM the free grains spin as it integrates them (also right after a restore, before the first
+   * step): the scene's angular velocity is only their start; a fixed grain keeps the scene's (a rotating
+   * wall, as in scenes without free grains; the DEM holds it at 0) */
   const double *omega_si = c->dem ? msc_dem_angular_velocities(c->dem) : NULL;
   for (int g = 0; g < c->n_grains; g++) {
     msc_solid_sphere *sp = &c->spheres[g];
     for (int a = 0; a < 3; a++) {
       sp->center[a] = (c->position_si[3 * g + a] - lat->origin[a]) / dx;
       sp->velocity[a] = c->velocity_si[3 * g + a] / lat->velocity_scale_si;
+      const bool free_spin = omega_si && !s->grains[g].fixed;
       sp->angular_velocity[a] =
-          (omega_si ? omega_si[3 * g + a] : s->grains[g].angular_velocity[a]) * lat->dt_si;
+          (free_spin ? omega_si[3 * g + a] : s->grains[g].angular_velocity[a]) * lat->dt_si;
     }
     sp->radius = s->grains[g].radius / dx;
     sp->contact_angle_deg = msc_scene_grain_contact_angle(s, g);

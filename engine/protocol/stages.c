@@ -4,6 +4,7 @@
  * data, so a checkpoint taken at a window boundary resumes bit-identically. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "protocol/run_ctx.h"
@@ -83,6 +84,46 @@ static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
   return 0;
 }
 
+static int by_volume_desc(const void *a, const void *b) {
+  const double x = *(const double *)a, y = *(const double *)b;
+  return (x < y) - (x > y);
+}
+
+/* The liquid clusters of at least W^3 cells (smaller ones are beads without a liquid core, stability
+ * report liquid_volume_w3): how many, and the volumes (cells) of the MSC_RESIDUAL_BODIES largest into
+ * out[], largest first, zeros after; -1 without clusters. */
+static int liquid_bodies(const msc_run_ctx *c, double *out) {
+  for (int i = 0; i < MSC_RESIDUAL_BODIES; i++) out[i] = 0.0;
+  if (!c->have_clusters) return -1;
+  const msc_clusters *lc = &c->liquid_clusters;
+  const double w3 = c->lat.width_lat * c->lat.width_lat * c->lat.width_lat;
+  double *v = malloc(sizeof *v * (size_t)(lc->count > 0 ? lc->count : 1));
+  if (!v) return -1;
+  int n = 0;
+  for (int i = 0; i < lc->count; i++)
+    if (lc->volume[i] >= w3) v[n++] = lc->volume[i];
+  qsort(v, (size_t)n, sizeof *v, by_volume_desc);
+  for (int i = 0; i < n && i < MSC_RESIDUAL_BODIES; i++) out[i] = v[i];
+  free(v);
+  return n;
+}
+
+/* Change of the liquid bodies since the last window: the sum of |V_i - V_i,prev| over the largest bodies
+ * (matched by rank of size) relative to their total (floor 10^-3 R_min^3); 1 when their number changed. */
+static double bodies_change(const msc_run_ctx *c, double r_min_si) {
+  double now[MSC_RESIDUAL_BODIES];
+  const int n = liquid_bodies(c, now);
+  if (n < 0 || c->cur.prev_n_bodies < 0) return 0.0;
+  if (n != c->cur.prev_n_bodies) return 1.0;
+  const double r_min = r_min_si / c->lat.dx_si;
+  double change = 0.0, total = 0.0;
+  for (int i = 0; i < MSC_RESIDUAL_BODIES; i++) {
+    change += fabs(now[i] - c->cur.prev_body_volume[i]);
+    total += now[i];
+  }
+  return change / fmax(total, 1e-3 * r_min * r_min * r_min);
+}
+
 /* Relative change of the observables since the last window, per MSC_RESIDUAL_REF_STEPS steps
  * (docs/protocol.md, "Equilibrium"); steps: the length of the window just run. */
 static double window_residual(msc_run_ctx *c, long steps) {
@@ -104,10 +145,9 @@ static double window_residual(msc_run_ctx *c, long steps) {
     }
     if (isfinite(c->obs.suction) && isfinite(c->cur.prev_suction))
       r = fmax(r, fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor));
-    /* the liquid volume (floor 10^-3 R_min^3): a bridge still dissolving or condensing is not at rest */
-    const double volume_floor = 1e-3 * r_min * r_min * r_min;
-    r = fmax(r, fabs(c->obs.volume_liquid - c->cur.prev_volume_liquid) /
-                    fmax(c->obs.volume_liquid, volume_floor));
+    /* the liquid bodies: the phase field keeps the total liquid volume, but not where it sits; a bridge
+     * still feeding another through the gas, or a bead still merging, is not at rest */
+    r = fmax(r, bodies_change(c, r_min));
     r *= per_ref;
   } else {
     /* one fluid or dry: displacement in MSC_RESIDUAL_REF_STEPS steps relative to the smallest radius */
@@ -116,7 +156,7 @@ static double window_residual(msc_run_ctx *c, long steps) {
   }
   if (c->n_grains > 0) memcpy(c->prev_force_si, c->force_si, sizeof(double) * 3 * (size_t)c->n_grains);
   c->cur.prev_suction = c->obs.suction;
-  c->cur.prev_volume_liquid = c->obs.volume_liquid;
+  c->cur.prev_n_bodies = liquid_bodies(c, c->cur.prev_body_volume);
   if (!c->cur.have_prev) {
     c->cur.have_prev = true;
     return 1.0;
