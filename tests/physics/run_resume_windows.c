@@ -56,6 +56,7 @@ static void on_record(void *u, const msc_record *r) {
                       r->residual, r->max_velocity,  r->chi};
   for (size_t i = 0; i < sizeof s / sizeof *s; i++) d->v[k++] = s[i];
   put3(d->v, &k, r->position, r->n_grains);
+  put3(d->v, &k, r->velocity, r->n_grains);
   put3(d->v, &k, r->force, r->n_grains);
   put3(d->v, &k, r->force_suction, r->n_grains);
   put3(d->v, &k, r->force_tension, r->n_grains);
