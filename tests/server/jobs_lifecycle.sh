@@ -6,7 +6,8 @@
 source "$(dirname "$0")/lib.sh"
 CHECK="$PY $HERE/check_stream.py"
 start_daemon d --data-dir "$WORK/data" --cpu-workers 1 --checkpoint-every 0
-# the tiny drop, run long enough (21 records over 20000 steps, seconds on an idle machine) that the streams
+# the tiny drop, run long enough (21 records over 20000 steps: 3 s on an idle machine, 64-85 s under ASan, so
+# the waits below allow 200 s) that the streams
 # below connect while it is still running, however fast the kernels get
 "$PY" - "$HERE/tiny_drop.json" "$WORK/drop.json" <<'PYEOF'
 import json, sys
@@ -60,7 +61,7 @@ check "$([ -n "$last" ] && echo ok)" "SSE delivered records before the drop"
 # NDJSON from the start, concurrently with the resumed SSE
 curl -sN -H 'Accept: application/x-ndjson' "$BASE/v1/jobs/$JOB/events" >"$WORK/nd" &
 ndpid=$!
-curl -sN --max-time 60 -H "Last-Event-ID: $last" "$BASE/v1/jobs/$JOB/events" >"$WORK/sse2"
+curl -sN --max-time 200 -H "Last-Event-ID: $last" "$BASE/v1/jobs/$JOB/events" >"$WORK/sse2"
 wait $ndpid
 check "$($CHECK sse "$WORK/sse2" --expect-first $((last + 1)) --finished >/dev/null && echo ok)" \
   "resumed SSE starts after Last-Event-ID ($($CHECK sse "$WORK/sse2" --expect-first $((last + 1)) --finished))"
@@ -74,7 +75,7 @@ curl -sN "$BASE/v1/jobs/$JOB/events?format=ndjson&since=20" >"$WORK/nd2"
 check "$($CHECK ndjson "$WORK/nd2" --expect-first 20 --expect-total 1 --finished >/dev/null && echo ok)" \
   "finished job: stream from since=20 ends with the final state"
 
-wait_state "$JOB" succeeded 60
+wait_state "$JOB" succeeded 200
 check "$(is "$(jget 'J["progress"]')" 1.0)" "progress 1 at the end"
 check "$(is "$(jget 'J["records"]')" 21)" "21 records"
 check "$([ -n "$(jget 'J["finished_at"]')" ] && echo ok)" "finished_at set"

@@ -6,7 +6,7 @@ msc_script_test(NAME server_openapi_routes LABELS server TIMEOUT 60
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/openapi_routes.sh)
 msc_script_test(NAME server_http LABELS server TIMEOUT 120
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/http_basics.sh)
-msc_script_test(NAME server_jobs LABELS server TIMEOUT 240
+msc_script_test(NAME server_jobs LABELS server TIMEOUT 400
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/jobs_lifecycle.sh)
 msc_script_test(NAME server_auth LABELS server TIMEOUT 180
                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/auth_quotas.sh)
