@@ -84,35 +84,31 @@ static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
   return 0;
 }
 
-static int by_volume_desc(const void *a, const void *b) {
-  const double x = *(const double *)a, y = *(const double *)b;
-  return (x < y) - (x > y);
-}
-
 /* The liquid clusters of at least W^3 cells (smaller ones are beads without a liquid core, stability
  * report liquid_volume_w3): how many, and the volumes (cells) of the MSC_RESIDUAL_BODIES largest into
- * out[], largest first, zeros after; -1 without clusters. */
+ * out[], largest first, zeros after (kept sorted by insertion: no allocation); -1 without clusters. */
 static int liquid_bodies(const msc_run_ctx *c, double *out) {
   for (int i = 0; i < MSC_RESIDUAL_BODIES; i++) out[i] = 0.0;
   if (!c->have_clusters) return -1;
   const msc_clusters *lc = &c->liquid_clusters;
   const double w3 = c->lat.width_lat * c->lat.width_lat * c->lat.width_lat;
-  double *v = malloc(sizeof *v * (size_t)(lc->count > 0 ? lc->count : 1));
-  if (!v) return -1;
   int n = 0;
-  for (int i = 0; i < lc->count; i++)
-    if (lc->volume[i] >= w3) v[n++] = lc->volume[i];
-  qsort(v, (size_t)n, sizeof *v, by_volume_desc);
-  for (int i = 0; i < n && i < MSC_RESIDUAL_BODIES; i++) out[i] = v[i];
-  free(v);
+  for (int i = 0; i < lc->count; i++) {
+    const double v = lc->volume[i];
+    if (v < w3) continue;
+    n++;
+    int k = MSC_RESIDUAL_BODIES - 1;
+    if (v <= out[k]) continue;
+    for (; k > 0 && out[k - 1] < v; k--) out[k] = out[k - 1];
+    out[k] = v;
+  }
   return n;
 }
 
-/* Change of the liquid bodies since the last window: the sum of |V_i - V_i,prev| over the largest bodies
- * (matched by rank of size) relative to their total (floor 10^-3 R_min^3); 1 when their number changed. */
-static double bodies_change(const msc_run_ctx *c, double r_min_si) {
-  double now[MSC_RESIDUAL_BODIES];
-  const int n = liquid_bodies(c, now);
+/* Change of the liquid bodies (now: n bodies, volumes from liquid_bodies) since the last window: the sum of
+ * |V_i - V_i,prev| over the largest bodies (matched by rank of size) relative to their total (floor
+ * 10^-3 R_min^3); 1 when their number changed. */
+static double bodies_change(const msc_run_ctx *c, int n, const double *now, double r_min_si) {
   if (n < 0 || c->cur.prev_n_bodies < 0) return 0.0;
   if (n != c->cur.prev_n_bodies) return 1.0;
   const double r_min = r_min_si / c->lat.dx_si;
@@ -130,6 +126,8 @@ static double window_residual(msc_run_ctx *c, long steps) {
   const double per_ref = steps > 0 ? MSC_RESIDUAL_REF_STEPS / (double)steps : 1.0;
   const msc_scene *s = &c->scene;
   double r = 0.0;
+  double bodies[MSC_RESIDUAL_BODIES];
+  const int n_bodies = liquid_bodies(c, bodies);
   const double r_min = isnan(msc_scene_min_radius(s)) ? c->lat.dx_si * 8.0 : msc_scene_min_radius(s);
   if (c->plan.lattice && c->plan.phase_field) {
     const double sigma = s->surface_tension;
@@ -147,7 +145,7 @@ static double window_residual(msc_run_ctx *c, long steps) {
       r = fmax(r, fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor));
     /* the liquid bodies: the phase field keeps the total liquid volume, but not where it sits; a bridge
      * still feeding another through the gas, or a bead still merging, is not at rest */
-    r = fmax(r, bodies_change(c, r_min));
+    r = fmax(r, bodies_change(c, n_bodies, bodies, r_min));
     r *= per_ref;
   } else {
     /* one fluid or dry: displacement in MSC_RESIDUAL_REF_STEPS steps relative to the smallest radius */
@@ -156,7 +154,8 @@ static double window_residual(msc_run_ctx *c, long steps) {
   }
   if (c->n_grains > 0) memcpy(c->prev_force_si, c->force_si, sizeof(double) * 3 * (size_t)c->n_grains);
   c->cur.prev_suction = c->obs.suction;
-  c->cur.prev_n_bodies = liquid_bodies(c, c->cur.prev_body_volume);
+  c->cur.prev_n_bodies = n_bodies;
+  memcpy(c->cur.prev_body_volume, bodies, sizeof bodies);
   if (!c->cur.have_prev) {
     c->cur.have_prev = true;
     return 1.0;
