@@ -101,7 +101,12 @@ export function jobView(root, id) {
     renderButtons();
   }
 
+  // Rebuilt only when the job's state changes: records arrive many times a second, and a button replaced
+  // under the pointer between mousedown and mouseup loses the click.
+  let buttonsState = null;
   function renderButtons() {
+    if (job.state === buttonsState) return;
+    buttonsState = job.state;
     const list = [];
     if (job.state === 'queued' || job.state === 'running') {
       list.push(h('button.danger', { type: 'button', id: 'cancel', onclick: cancel }, 'Cancel'));
@@ -116,7 +121,10 @@ export function jobView(root, id) {
 
   async function cancel(e) {
     e.currentTarget.disabled = true;
-    try { showJob(await api(`${jobUrl(id)}/cancel`, { method: 'POST' })); } catch (err) { alert(`Cancel failed: ${err.message}`); }
+    try { showJob(await api(`${jobUrl(id)}/cancel`, { method: 'POST' })); } catch (err) {
+      buttonsState = null; // rebuilt enabled by the refresh below
+      alert(`Cancel failed: ${err.message}`);
+    }
     refresh();
   }
 
