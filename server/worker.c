@@ -247,6 +247,16 @@ static void run_job(msd_worker *w, msd_job *job) {
   struct stat st;
   bool have_ckpt = stat(ckpt, &st) == 0 && S_ISREG(st.st_mode);
   bool resume = job->resume && have_ckpt;
+  char unusable[1024] = "";
+  if (resume) { /* a checkpoint of an older daemon, or a damaged one: start over rather than fail the job */
+    msc_error why;
+    msc_error_clear(&why);
+    if (!msc_run_checkpoint_usable(ckpt, &why)) {
+      snprintf(unusable, sizeof unusable, "; the checkpoint cannot be resumed (%s), from the start",
+               why.message);
+      resume = false;
+    }
+  }
   if (!resume) {
     unlink(ckpt); /* a stale checkpoint of an earlier attempt must not be resumed later */
     pthread_mutex_lock(&job->mu);
@@ -260,7 +270,7 @@ static void run_job(msd_worker *w, msd_job *job) {
   }
   msd_job_log(ctx, job, "%s on %s (owner %s, %zu bytes planned)%s", resume ? "resuming" : "starting",
               w->label, job->owner, job->bytes_total,
-              job->resume && !have_ckpt ? "; no checkpoint, from the start" : "");
+              job->resume && !have_ckpt ? "; no checkpoint, from the start" : unusable);
   pthread_mutex_lock(&job->mu);
   job->device_note[0] = '\0'; /* a resumed job may land on another worker */
   pthread_mutex_unlock(&job->mu);

@@ -55,6 +55,24 @@ int msc_run_checkpoint(msc_run_ctx *c, msc_error *err) {
   return rc;
 }
 
+int msc_run_checkpoint_usable(const char *path, msc_error *why) {
+  msc_checkpoint ck;
+  memset(&ck, 0, sizeof ck);
+  if (msc_checkpoint_read(path, &ck, why)) return 0;
+  uint32_t magic = 0;
+  if (ck.run_size >= sizeof magic) memcpy(&magic, ck.run_state, sizeof magic);
+  int ok = 1;
+  if (magic != MSC_CURSOR_MAGIC) {
+    msc_error_set(
+        why, "",
+        "checkpoint %s was written by another version of meniscus (layout %08x, this one reads %08x)", path,
+        (unsigned)magic, (unsigned)MSC_CURSOR_MAGIC);
+    ok = 0;
+  }
+  msc_checkpoint_release(&ck);
+  return ok;
+}
+
 int msc_run_restore(msc_run_ctx *c, msc_error *err) {
   msc_checkpoint ck;
   memset(&ck, 0, sizeof ck);

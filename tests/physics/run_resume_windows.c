@@ -6,12 +6,14 @@
  * after the k-th record, for k = 1 .. records - 1.
  *   run_resume_windows SPEC.json */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "check.h"
+#include "meniscus/h5io.h"
 #include "meniscus/run.h"
 #include "meniscus_api/spec.h"
 
@@ -200,6 +202,39 @@ int main(int argc, char **argv) {
              a.rows[a.n - 1].step, a.rows[a.n - 1].stage_index);
   }
   CHECK(stopped == full.records - 1, "every window was a stop point (%d of %d)", stopped, full.records - 1);
+
+  /* a checkpoint of another version (the cursor's layout word changed) is recognised before a resume, so the
+   * daemon can start such a job over (server/worker.c) instead of failing it */
+  memset(&a, 0, sizeof a);
+  a.stop_after = 1;
+  unlink(part_h5);
+  unlink(ck_h5);
+  REQUIRE(run(&scene, part_h5, ck_h5, false, &a, &st) == 0 && st == MSC_RUN_SUSPENDED,
+          "a stop after record 1");
+  msc_error why;
+  msc_error_clear(&why);
+  CHECK(msc_run_checkpoint_usable(ck_h5, &why) == 1, "this version's checkpoint is usable (%s)", why.message);
+  msc_checkpoint ck;
+  memset(&ck, 0, sizeof ck);
+  REQUIRE(msc_checkpoint_read(ck_h5, &ck, &why) == 0, "read the checkpoint: %s", why.message);
+  unsigned char *run_state = malloc(ck.run_size);
+  REQUIRE(run_state && ck.run_size >= 4, "run state of %zu bytes", ck.run_size);
+  memcpy(run_state, ck.run_state, ck.run_size);
+  const uint32_t older = 0x4d534331u; /* "MSC1", the layout before the liquid bodies of the residual */
+  memcpy(run_state, &older, sizeof older);
+  const void *read_state = ck.run_state;
+  ck.run_state = run_state;
+  REQUIRE(msc_checkpoint_write(ck_h5, &ck, &why) == 0, "rewrite the checkpoint: %s", why.message);
+  free(run_state);
+  ck.run_state = read_state;
+  msc_checkpoint_release(&ck);
+  msc_error_clear(&why);
+  CHECK(msc_run_checkpoint_usable(ck_h5, &why) == 0 && strstr(why.message, "another version"),
+        "another version's checkpoint is not usable, and says why (%s)", why.message);
+  printf("older layout: %s\n", why.message);
+  memset(&b, 0, sizeof b);
+  CHECK(run(&scene, part_h5, ck_h5, true, &b, &st) != 0 || st != MSC_RUN_SUCCEEDED,
+        "a resume from it is refused");
   unlink(part_h5);
   unlink(ck_h5);
   unlink(full_h5);

@@ -59,14 +59,35 @@ for _ in range(n):
     if dt > 2.0:
         slow += 1
         print(f"slow ({dt:.1f} s): {req[:120]!r} + {blen} body bytes", file=sys.stderr)
-s = socket.create_connection(("127.0.0.1", port), timeout=10)
-s.sendall(b"GET /healthz HTTP/1.0\r\n\r\n")
-reply = b""
+
+
+def healthz():
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    try:
+        s.sendall(b"GET /healthz HTTP/1.0\r\n\r\n")
+        reply = b""
+        while True:
+            chunk = s.recv(65536)
+            if not chunk:
+                return reply
+            reply += chunk
+    finally:
+        s.close()
+
+
+# The hostile connections may still count against the per-IP connection limit for a moment (the daemon
+# closes any beyond --per-ip-connections at once unanswered, which is the defence working): a loaded
+# machine can take a few seconds to drain them, so the daemon is given 15 s to answer again.
+reply, attempts, t_end = b"", 0, time.monotonic() + 15.0
 while True:
-    chunk = s.recv(65536)
-    if not chunk:
-        break
-    reply += chunk
+    attempts += 1
+    try:
+        reply = healthz()
+    except OSError as e:
+        reply = repr(e).encode()
+    if reply.startswith(b"HTTP/1.") or time.monotonic() > t_end:
+        break  # an answer, or out of time (an empty reply or a reset: refused at the limit, try again)
+    time.sleep(0.5)
 ok = reply.startswith(b"HTTP/1.") and b" 200 " in reply.split(b"\r\n", 1)[0]
-print(f"{n} hostile requests; healthz afterwards: {'200' if ok else reply[:80]!r}")
+print(f"{n} hostile requests; healthz afterwards: {'200' if ok else reply[:80]!r} (attempt {attempts})")
 sys.exit(0 if ok else 1)

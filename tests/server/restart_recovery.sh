@@ -84,5 +84,20 @@ wait_state "$M3" succeeded 400
 check "$(is "$(series_ok "$M3")" ok)" "series complete after SIGTERM + restart ($(series_ok "$M3"))"
 check "$(is "$(file_ok "$M3")" ok)" "series.ndjson complete after SIGTERM + restart"
 check "$(is "$(h5_ok "$M3")" ok)" "HDF5 complete after SIGTERM + restart"
+
+# ---- a checkpoint this version cannot resume (damaged, or an older daemon's layout): start over ----
+submit "$HERE/medium_drop.json"
+M4=$JOB
+wait_records "$M4" 5 90
+stop_daemon TERM
+check "$(is "$(jget 'J["state"]' "$WORK/data/jobs/$M4/state.json")" queued)" "second SIGTERM: job queued for resume"
+printf 'not a checkpoint\n' >"$WORK/data/jobs/$M4/checkpoint.h5"
+start_daemon d5 "${D[@]}" --cpu-workers 1
+wait_state "$M4" succeeded 400
+check "$(grep -q "job=$M4: starting on .*the checkpoint cannot be resumed" "$WORK/d5.log" && echo ok)" \
+  "an unusable checkpoint: the job starts over (log says why)"
+check "$(is "$(series_ok "$M4")" ok)" "series complete after starting over ($(series_ok "$M4"))"
+check "$(is "$(file_ok "$M4")" ok)" "series.ndjson complete after starting over"
+check "$(is "$(h5_ok "$M4")" ok)" "HDF5 complete after starting over"
 stop_daemon TERM
 finish

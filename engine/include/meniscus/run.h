@@ -81,6 +81,10 @@ int msc_run_prepare(const msc_scene *scene, msc_run_report *report, msc_error *e
 /* Runs the whole protocol. Returns 0 when the call itself worked (see *status for how the run ended). */
 int msc_run_execute(const msc_scene *scene, const msc_run_options *opt, msc_run_status *status,
                     msc_error *err);
+/* Whether this version can resume from the checkpoint at path: 1 yes; 0 no, with why (damaged, or the
+ * cursor layout of another version), so a caller can start over instead of failing the run. Whether it
+ * belongs to the spec is checked by the resume itself. */
+int msc_run_checkpoint_usable(const char *path, msc_error *why);
 
 #ifdef __cplusplus
 }
