@@ -3,7 +3,8 @@
  * viscous parts by the same link quadrature. One block per sphere; each thread sums a strided share of the
  * sphere's links and the block reduces in a fixed tree order, so the result is deterministic. Only 18 doubles
  * per sphere cross to the host: force, pressure and viscous parts, torque, coupling force and torque (the
- * exchange part not extrapolated, backend.h). */
+ * exchange part not extrapolated, backend.h). The reported force extrapolates every link term but the viscous
+ * flux of the exchange to the wall point, as the CPU's does. */
 #include "cuda/cell.cuh"
 #include "cuda/forces.cuh"
 
@@ -16,6 +17,7 @@ typedef struct force_consts {
 
 typedef struct link_terms {
   double total[3], exchange[3], pressure[3], viscous[3];
+  double flux[3]; /* the viscous flux of the exchange (the CPU's forces.c): taken at the node */
 } link_terms;
 
 /* the link quantities of direction a evaluated with the state of fluid cell c (the CPU's terms_at) */
@@ -49,8 +51,32 @@ MSC_DEV void terms_at(const msc_cu_view &v, const force_consts &fc, size_t c, co
   const double g2 = grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2];
   const double psi = TWO ? fc.beta * phi * phi * (1 - phi) * (1 - phi) + 0.5 * fc.kappa * g2 : 0.0;
   const double ge = grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2];
+  /* the viscous flux: slip e.(u - u_w), and the non-equilibrium second moment of the post-collision
+   * populations themselves (the CPU's terms_at) */
+  const double eu = e[0] * (st.u[0] - uw[0]) + e[1] * (st.u[1] - uw[1]) + e[2] * (st.u[2] - uw[2]);
+  double p0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0}; /* m2: xx yy zz xy xz yz */
+#pragma unroll
+  for (int q = 0; q < Q; q++) {
+    const double gq = v.gs[(size_t)q * v.n + c];
+    const double ex = lat_e(Q, q, 0), ey = lat_e(Q, q, 1), ez = lat_e(Q, q, 2);
+    p0 += gq;
+    m1[0] += ex * gq, m1[1] += ey * gq, m1[2] += ez * gq;
+    m2[0] += ex * ex * gq, m2[1] += ey * ey * gq, m2[2] += ez * ez * gq;
+    m2[3] += ex * ey * gq, m2[4] += ex * ez * gq, m2[5] += ey * ez * gq;
+  }
+  const double an[6] = {m2[0] - p0 * cs2 - m1[0] * m1[0],
+                        m2[1] - p0 * cs2 - m1[1] * m1[1],
+                        m2[2] - p0 * cs2 - m1[2] * m1[2],
+                        m2[3] - m1[0] * m1[1],
+                        m2[4] - m1[0] * m1[2],
+                        m2[5] - m1[1] * m1[2]};
+  const double eAe = e[0] * e[0] * an[0] + e[1] * e[1] * an[1] + e[2] * e[2] * an[2] +
+                     2.0 * (e[0] * e[1] * an[3] + e[0] * e[2] * an[4] + e[1] * e[2] * an[5]);
+  const double qneq = eAe - cs2 * (an[0] + an[1] + an[2]);
+  const double kf = rho * (wq * eu + w / (cs2 * cs2) * qneq);
   for (int d = 0; d < 3; d++) {
     const double me = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
+    t->flux[d] = kf * e[d];
     const double cap = wq * (fc.kappa * grad[d] * ge - psi * e[d]);
     t->total[d] = me + cap;
     t->exchange[d] = me;
@@ -101,8 +127,9 @@ __global__ void __launch_bounds__(FORCE_THREADS)
           /* the capillary stress extrapolated; the exchange at the fluid node (the coupling force) */
           const double cap0 = t0.total[d] - t0.exchange[d], cap1 = t1.total[d] - t1.exchange[d];
           lc[d] = t0.exchange[d] + 1.5 * cap0 - 0.5 * cap1;
-          /* reported: every link term extrapolated (the CPU's forces.c says why; Owed 15) */
-          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
+          /* reported: every link term extrapolated except the viscous flux of the exchange, taken at the
+           * node (the CPU's forces.c says why; docs/stability.md item 15) */
+          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d] - 0.5 * (t0.flux[d] - t1.flux[d]);
         }
       }
     }

@@ -38,12 +38,13 @@ int msc_cu_finish(msc_cu *b, int nv, unsigned maxmask, double *out, msc_error *e
   return 0;
 }
 
-/* slots: 0 volume, 1 cells, 2 kinetic energy, 3 max speed, 4 -min phi, 5 max phi, 6 non-finite flag */
+/* slots: 0 volume, 1 cells, 2 kinetic energy, 3 max speed, 4 -min phi, 5 max phi, 6 non-finite flag,
+ * 7 the liquid's kinetic energy (weighted by phi clamped to [0, 1]) */
 #define RED_MAXMASK ((1u << 3) | (1u << 4) | (1u << 5) | (1u << 6))
 
 template <int Q, bool TWO>
 __global__ void __launch_bounds__(MSC_CU_RED_THREADS) reduce_kernel(msc_cu_view v, double *partial) {
-  double val[7] = {0, 0, 0, 0, -INFINITY, -INFINITY, 0};
+  double val[8] = {0, 0, 0, 0, -INFINITY, -INFINITY, 0, 0};
   for (size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < v.n;
        c += (size_t)gridDim.x * blockDim.x) {
     if (v.kind && v.kind[c] == MSC_CELL_SOLID) continue;
@@ -59,11 +60,12 @@ __global__ void __launch_bounds__(MSC_CU_RED_THREADS) reduce_kernel(msc_cu_view 
     val[0] += ph;
     val[1] += 1;
     val[2] += 0.5 * rho * u2;
+    val[7] += 0.5 * rho * u2 * fmin(fmax(ph, 0.0), 1.0);
     val[3] = fmax(val[3], sqrt(u2));
     val[4] = fmax(val[4], -ph);
     val[5] = fmax(val[5], ph);
   }
-  cu_block_reduce<7>(val, RED_MAXMASK, partial);
+  cu_block_reduce<8>(val, RED_MAXMASK, partial);
 }
 
 int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err) {
@@ -80,12 +82,13 @@ int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err) {
     else
       reduce_kernel<19, false><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
   }
-  double r[7];
-  if (msc_cu_finish(b, 7, RED_MAXMASK, r, err)) return -1;
+  double r[8];
+  if (msc_cu_finish(b, 8, RED_MAXMASK, r, err)) return -1;
   out->volume_liquid = b->two_phase ? r[0] : r[1];
   out->volume_fluid = r[1];
   out->max_speed = fmax(r[3], 0.0);
   out->kinetic_energy = r[2];
+  out->kinetic_energy_liquid = r[7];
   out->phi_min = -r[4];
   out->phi_max = r[5];
   out->finite = r[6] == 0 && isfinite(r[0]) && isfinite(r[2]);

@@ -180,10 +180,10 @@ static int cpu_change_volume(msc_backend *b, double dvolume, double *applied, ms
 static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
   (void)err;
   msc_lbm_phi_update(b);
-  double vol = 0, cells = 0, vmax = 0, ke = 0, pmin = INFINITY, pmax = -INFINITY;
+  double vol = 0, cells = 0, vmax = 0, ke = 0, kel = 0, pmin = INFINITY, pmax = -INFINITY;
   bool finite = true;
   const int nx = b->nx, ny = b->ny, nz = b->nz;
-#pragma omp parallel for collapse(2) reduction(+ : vol, cells, ke) reduction(max : vmax, pmax) if (b->n >= MSC_LBM_OMP_MIN_CELLS) \
+#pragma omp parallel for collapse(2) reduction(+ : vol, cells, ke, kel) reduction(max : vmax, pmax) if (b->n >= MSC_LBM_OMP_MIN_CELLS) \
     reduction(min : pmin) reduction(&& : finite) schedule(static)
   for (int z = 0; z < nz; z++)
     for (int y = 0; y < ny; y++)
@@ -199,6 +199,7 @@ static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
         vol += ph;
         cells += 1;
         ke += 0.5 * rho * u2;
+        kel += 0.5 * rho * u2 * fmin(fmax(ph, 0.0), 1.0);
         vmax = fmax(vmax, sqrt(u2));
         pmin = fmin(pmin, ph);
         pmax = fmax(pmax, ph);
@@ -207,6 +208,7 @@ static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
   out->volume_fluid = cells;
   out->max_speed = vmax;
   out->kinetic_energy = ke;
+  out->kinetic_energy_liquid = kel;
   out->phi_min = pmin;
   out->phi_max = pmax;
   out->finite = finite && isfinite(vol) && isfinite(ke);

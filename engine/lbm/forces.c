@@ -3,12 +3,20 @@
  * links, F_cap = sum (2 w_a / cs2) T e_a, T = kappa grad(phi) grad(phi) - psi I. The pressure and viscous
  * parts are reported separately with the same link quadrature. The capillary stress and the pressure and
  * viscous parts are extrapolated from the fluid node x_f (and x_f - e_a) to the wall point x_f + e_a/2, which
- * removes the first-order error of evaluating them half a link away from the wall. The momentum exchange is
- * taken at the fluid node: that is the momentum the fluid loses, so fluid + grains conserve momentum. The
- * coupling force (force_coupling, fed to the DEM) is that exchange plus the extrapolated capillary stress;
- * the reported force adds the extrapolation of the pressure part (p at the wall point instead of at x_f).
- * With the whole exchange extrapolated, the reported force on a moving sphere was half its drag
- * (docs/stability.md Owed 15), and a settling sphere driven by it gained momentum from nothing. */
+ * removes the first-order error of evaluating them half a link away from the wall. The coupling force
+ * (force_coupling, fed to the DEM) takes the momentum exchange at the fluid node: that is the momentum the
+ * fluid loses, so fluid + grains conserve momentum. The reported force extrapolates every link term to the
+ * wall point except the viscous flux of the exchange, K = N + Q, which it takes at the node:
+ *   N = rho (2 w_a / cs2) e_a (e_a . (u - u_w))  (slip: the fluid's momentum relative to the wall),
+ *   Q = rho (w_a / cs2^2) e_a (e_a e_a - cs2 I) : (m2 - p0 cs2 I - m1 m1)  (p0, m1, m2: the zeroth, first
+ *       and second moments of the post-collision populations g* at the cell: their non-equilibrium second
+ *       moment, about (1 - omega) Pi_neq).
+ * Bounce-back hands the wall shear to the solid through these two (u(x_f) - u_w ~ du/dn dx/2; their shares
+ * change with tau: at tau = 1, Q = 0 and N is all of it). Extrapolated to the wall point, where u = u_w, N
+ * vanishes: with the whole exchange extrapolated, the reported drag of a sphere, fixed or moving, was half
+ * the exchange (docs/stability.md item 15). The rest of the exchange (pressure, half-step body force,
+ * second-order terms) is a field, extrapolated with the capillary stress it balances on a static bridge.
+ * The formula is linear in u_w: a free grain's reported force does not jump when it starts to move. */
 #include <math.h>
 #include <string.h>
 
@@ -18,6 +26,7 @@
 typedef struct link_terms {
   double total[3], pressure[3], viscous[3];
   double exchange[3]; /* the momentum-exchange part of total (the rest is capillary) */
+  double flux[3];     /* the viscous flux K = N + Q of the exchange (top of file): taken at the node */
 } link_terms;
 
 /* the link quantities of direction a evaluated with the state of fluid cell c */
@@ -57,8 +66,32 @@ static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, con
   const double g2 = grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2];
   const double psi = b->two_phase ? beta * phi * phi * (1 - phi) * (1 - phi) + 0.5 * kappa * g2 : 0.0;
   const double ge = grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2];
+  /* the viscous flux: slip e.(u - u_w), and the non-equilibrium second moment of the post-collision
+   * populations the exchange is made of (from g* itself: the pulled state that gives Pi_neq is one step
+   * later, which differs where the fluid accelerates) */
+  const double eu = e[0] * (u[0] - uw[0]) + e[1] * (u[1] - uw[1]) + e[2] * (u[2] - uw[2]);
+  double p0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0}; /* m2: xx yy zz xy xz yz */
+  for (int q = 0; q < v->q; q++) {
+    const double gq = b->g[b->cur][(size_t)q * b->n + c];
+    const double ex = v->e[q][0], ey = v->e[q][1], ez = v->e[q][2];
+    p0 += gq;
+    m1[0] += ex * gq, m1[1] += ey * gq, m1[2] += ez * gq;
+    m2[0] += ex * ex * gq, m2[1] += ey * ey * gq, m2[2] += ez * ez * gq;
+    m2[3] += ex * ey * gq, m2[4] += ex * ez * gq, m2[5] += ey * ez * gq;
+  }
+  const double an[6] = {m2[0] - p0 * v->cs2 - m1[0] * m1[0],
+                        m2[1] - p0 * v->cs2 - m1[1] * m1[1],
+                        m2[2] - p0 * v->cs2 - m1[2] * m1[2],
+                        m2[3] - m1[0] * m1[1],
+                        m2[4] - m1[0] * m1[2],
+                        m2[5] - m1[1] * m1[2]};
+  const double eAe = e[0] * e[0] * an[0] + e[1] * e[1] * an[1] + e[2] * e[2] * an[2] +
+                     2.0 * (e[0] * e[1] * an[3] + e[0] * e[2] * an[4] + e[1] * e[2] * an[5]);
+  const double qneq = eAe - v->cs2 * (an[0] + an[1] + an[2]);
+  const double kf = rho * (wq * eu + v->w[a] / (v->cs2 * v->cs2) * qneq);
   for (int d = 0; d < 3; d++) {
     const double me = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
+    t->flux[d] = kf * e[d];
     const double cap = wq * (kappa * grad[d] * ge - psi * e[d]);
     t->total[d] = me + cap;
     t->exchange[d] = me;
@@ -106,11 +139,9 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
           /* the capillary stress extrapolated; the exchange at the fluid node (the coupling force) */
           const double cap0 = t0.total[d] - t0.exchange[d], cap1 = t1.total[d] - t1.exchange[d];
           lc[d] = t0.exchange[d] + 1.5 * cap0 - 0.5 * cap1;
-          /* reported: every link term extrapolated to the wall point, the exchange too: against the exact
-           * bridge this is the more accurate (16 c/R, theta 20: -4.4 %; moving only the pressure part to the
-           * wall point gave -5.5 %), but on a moving sphere it reports half the drag (docs/stability.md Owed
-           * 15); the DEM is driven by the coupling force lc, which is right in both cases */
-          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d];
+          /* reported: every link term extrapolated to the wall point except the viscous flux of the
+           * exchange, which is taken at the node (the comment at the top says why; stability.md item 15) */
+          lt.total[d] = 1.5 * t0.total[d] - 0.5 * t1.total[d] - 0.5 * (t0.flux[d] - t1.flux[d]);
         }
       }
       for (int d = 0; d < 3; d++) {

@@ -13,6 +13,8 @@
 typedef struct bk_ends {
   const double *g0[27], *h0[15]; /* into x = 0, directions with e_x = +1 (NULL for the others) */
   const double *g1[27], *h1[15]; /* into x = nx - 1, directions with e_x = -1 */
+  unsigned lwall;                /* bit a: the link x -> x + e_a crosses a y or z wall face (whole row) */
+  bool xwall0, xwall1;           /* the links with e_x = -1 from x = 0 / e_x = +1 from x = nx - 1 do */
 } bk_ends;
 
 /* 1 lane: runs shorter than a block */
@@ -91,7 +93,6 @@ bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk) {
   const bool force_stream = v == MSC_LBM_KERNEL_AVX512_STREAM;
   if (force_stream) v = MSC_LBM_KERNEL_AVX512;
   msc_kparams_make(b, &bk->k);
-  if (bk->k.link_force) return false; /* option of docs/model.md 3.1: generic path only */
   bk->variant = v;
   /* the lane of a row-end block that bk_ends replaces is first loaded from the neighbouring row: inside the
    * array because direction 0 is the rest and the last direction of each set has e_x != -1 */

@@ -50,9 +50,9 @@ typedef struct msc_bulk {
   } one;
 } msc_bulk;
 
-/* Fills bk and returns true when the bulk path takes this step's cells of kind FLUID (all when no solid map);
- * false: the generic path does every cell (variant GENERIC, the link-force option, a CPU or lattice the bulk
- * path does not cover). */
+/* Fills bk and returns true when the bulk path takes this step's cells of kind FLUID (all when no solid map),
+ * the link-force option (docs/model.md 3.1) included; false: the generic path does every cell (variant
+ * GENERIC, a CPU or lattice the bulk path does not cover). */
 bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk);
 /* Collides every such cell of row (y, z): g (and h) from gs (hs) into gd (hd). */
 void msc_lbm_bulk_row(const msc_bulk *bk, int y, int z, const double *gs, double *gd, const double *hs,

@@ -6,9 +6,9 @@
  *   BK_SQRT(v) lane-wise correctly rounded square root of a vector
  *   BK_SHORT   (BK_V > 1) the 1-lane row-run function, for runs shorter than BK_V
  *
- * Bit-identity with step.c (cell_update of a cell without solid neighbours, link force off): every
- * expression below is the expression of the reference with the same association, written lane-wise. Three
- * rewrites are exact in IEEE arithmetic:
+ * Bit-identity with step.c (cell_update of a cell without solid neighbours, with or without the link force
+ * of cell_forces_moments): every expression below is the expression of the reference with the same
+ * association, written lane-wise. Three rewrites are exact in IEEE arithmetic:
  *  - c * v with a lattice constant c = +1 or -1 is v or -v (and s + (-v) is s - v);
  *  - c * v with c = 0 is 0.0 * v, computed once per cell (it carries v's sign, which can matter);
  *  - in a sum that starts from the literal +0 (moments, gradient), a term 0 * v (= +-0 for finite v) is
@@ -19,6 +19,9 @@
  *    the first use, p + 3 e.m1, has p never -0 (a moment sum), so p + (+-0) = p and the difference is gone
  *    (finite values). Opposite directions share e.A.e and negate e.m1 (3 (-x) = -(3 x), p + (-y) = p - y).
  *  - 1/(2 rho) = 0.5 * (1/rho): scaling by 2 commutes with rounding while no result is subnormal.
+ *  - link force (LINK): its sums f, T, v start from +0 (so the 0 * v terms go, as above) and
+ *    (wt e_i) e_j = +-wt exactly; a lane under the 1e-12 threshold of step.c keeps its state through a
+ *    bitwise select, so the solve computed for it as well changes no bit.
  * Nothing else is reordered or contracted (no FMA: the ISA targets do not enable it and ISO C mode keeps
  * -ffp-contract=off). */
 
@@ -83,6 +86,72 @@ BK_TARGET static inline __attribute__((always_inline)) VD BK_FN(bk_sum3_)(int c0
 }
 #define SUM3 BK_FN(bk_sum3_)
 
+/* hydro_collide of step.c (sections 3.2, 3.3) for the state p, u, F, pneq (m2 - m2eq(u)), omega, ir = 1/rho:
+ * the post-collision populations into out[a] when out is not NULL (the link force's g*(F0)), else stored to
+ * gd at cell c (streaming stores when nt) */
+BK_TARGET static inline __attribute__((always_inline)) void
+BK_FN(bk_collide_)(const int Q, const bool mrt, const VD *g, const VD p, const VD u[3], const VD F[3],
+                   const VD pneq[6], const VD omega, const VD ir, VD *out, double *restrict gd, size_t n,
+                   size_t c, const bool nt) {
+#define BK_PUT(a_, v_)                                                                                       \
+  do {                                                                                                       \
+    if (out)                                                                                                 \
+      out[a_] = (v_);                                                                                        \
+    else                                                                                                     \
+      STO(gd + (size_t)(a_)*n + c, (v_));                                                                    \
+  } while (0)
+  if (mrt) {
+    const VD m1[3] = {u[0] + 0.5 * F[0] * ir, u[1] + 0.5 * F[1] * ir, u[2] + 0.5 * F[2] * ir};
+    const VD r = 1.0 - omega, fo = (1.0 - 0.5 * omega) * ir;
+    const VD A[6] = {u[0] * u[0] + r * pneq[0] + fo * 2.0 * u[0] * F[0],
+                     u[1] * u[1] + r * pneq[1] + fo * 2.0 * u[1] * F[1],
+                     u[2] * u[2] + r * pneq[2] + fo * 2.0 * u[2] * F[2],
+                     u[0] * u[1] + r * pneq[3] + fo * (u[0] * F[1] + u[1] * F[0]),
+                     u[0] * u[2] + r * pneq[4] + fo * (u[0] * F[2] + u[2] * F[0]),
+                     u[1] * u[2] + r * pneq[5] + fo * (u[1] * F[2] + u[2] * F[1])};
+    const VD trA = A[0] + A[1] + A[2];
+    const VD T = 1.5 * trA;
+    /* w_a (p + 3 e.m1 + 4.5 e.A.e - 1.5 trA) per pair (a, opp a): e.m1 changes sign, e.A.e does not, so
+     * both come from one evaluation (exact: 3 (-x) = -(3 x), p + (-y) = p - y); the rest direction is
+     * w_0 (p - 1.5 trA). See the header comment for why the skipped 0 * v terms cannot change a bit. */
+#pragma GCC unroll 27
+    for (int a = 0; a < Q; a++) {
+      const int ao = MSC_OPP(Q, a);
+      if (ao < a) continue; /* written with its partner */
+      if (ao == a) {
+        BK_PUT(a, MSC_W(Q, a) * (p - T));
+        continue;
+      }
+      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+      const VD em3 = 3.0 * SUM3(ex, m1[0], ey, m1[1], ez, m1[2]);
+      VD eAe = SUM3(ex * ex, A[0], ey * ey, A[1], ez * ez, A[2]);
+      if (ex * ey != 0 || ex * ez != 0 || ey * ez != 0)
+        eAe = eAe + 2.0 * SUM3(ex * ey, A[3], ex * ez, A[4], ey * ez, A[5]);
+      const VD X = 4.5 * eAe;
+      BK_PUT(a, MSC_W(Q, a) * (((p + em3) + X) - T));
+      BK_PUT(ao, MSC_W(Q, ao) * (((p - em3) + X) - T));
+    }
+  } else {
+    const VD uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    const VD uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
+    const VD fo = 1.0 - 0.5 * omega;
+    const VD zu[3] = {0.0 * u[0], 0.0 * u[1], 0.0 * u[2]};
+    const VD zF[3] = {0.0 * F[0], 0.0 * F[1], 0.0 * F[2]};
+#pragma GCC unroll 27
+    for (int a = 0; a < Q; a++) {
+      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+      const VD eu = TERM(ex, u[0], zu[0]) + TERM(ey, u[1], zu[1]) + TERM(ez, u[2], zu[2]);
+      const VD eF = TERM(ex, F[0], zF[0]) + TERM(ey, F[1], zF[1]) + TERM(ez, F[2], zF[2]);
+      const double w = MSC_W(Q, a);
+      const VD geq = w * (p + 3.0 * eu + 4.5 * eu * eu - 1.5 * uu);
+      const VD guo = w * (3.0 * eF + 9.0 * eu * eF - 3.0 * uF) * ir;
+      BK_PUT(a, g[a] - omega * (g[a] - geq) + fo * guo);
+    }
+  }
+#undef BK_PUT
+}
+#define COLLIDE BK_FN(bk_collide_)
+
 /* Collides the BK_V cells c .. c + BK_V - 1 (padded index pc of the first): cell_update of step.c. The
  * population a streamed into the first cell is gp[a][x] (hp[a][x] for h), the next ones follow along x,
  * except at the row ends: fix & 1: lane 0 is x = 0, fix & 2: lane BK_V - 1 is x = nx - 1, whose
@@ -91,12 +160,13 @@ BK_TARGET static inline __attribute__((always_inline)) VD BK_FN(bk_sum3_)(int c0
 BK_TARGET static inline __attribute__((always_inline)) void
 BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, const double *const *gp,
                  const double *const *hp, const bk_ends *ends, int fix, size_t x, size_t c, size_t pc,
-                 double *restrict gd, double *restrict hd, const bool nt) {
+                 double *restrict gd, double *restrict hd, const bool nt, const bool LINK) {
   const msc_kparams *k = &bk->k;
   const size_t n = bk->n;
   const bool two = QP != 0;
   const double cs2 = 1.0 / 3.0;
   VD phi = {0}, grad[3] = {{0}, {0}, {0}}, lap = {0};
+  VD dphi[27]; /* LINK: link_dphi of step.c, phi(x + e_a) - phi(x) */
   if (two) {
     /* grad_lap (docs/model.md section 4) */
     const double *ph = bk->phi + pc;
@@ -107,6 +177,7 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
     for (int a = 1; a < Q; a++) {
       const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
       const VD pa = LD(ph + bk->poff[a]);
+      if (LINK) dphi[a] = pa - p0;
       const double w = MSC_W(Q, a);
       ACC(gx, ex, w * pa);
       ACC(gy, ey, w * pa);
@@ -156,8 +227,10 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
     nu = mu_visc / rho;
     for (int d = 0; d < 3; d++) {
       F0[d] = mu * grad[d] + (rho - k->rho_ref) * k->grav[d] + k->fext[d];
-      gr[d] = k->drho * grad[d];
-      F0[d] -= p * cs2 * gr[d];
+      if (!LINK) { /* the link force replaces F_p + F_mu (docs/model.md 3.1) */
+        gr[d] = k->drho * grad[d];
+        F0[d] -= p * cs2 * gr[d];
+      }
     }
   } else {
     for (int d = 0; d < 3; d++) F0[d] = VSET(k->fext[d]);
@@ -171,7 +244,7 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
   const VD h2r = two ? 0.5 * ir : VSET(bk->one.h2r);
   VD u[3] = {j[0] + F0[0] * h2r, j[1] + F0[1] * h2r, j[2] + F0[2] * h2r};
   VD F[3] = {F0[0], F0[1], F0[2]};
-  if (two) {
+  if (two && !LINK) {
     const VD pn[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1],
                       m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
                       m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
@@ -184,58 +257,85 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
       u[d] += Fm[d] * h2r;
     }
   }
-  const VD pneq[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1],
-                      m2[2] - p * cs2 - u[2] * u[2], m2[3] - u[0] * u[1],
-                      m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
-  /* hydro_collide (sections 3.2, 3.3) */
-  if (mrt) {
-    const VD m1[3] = {u[0] + 0.5 * F[0] * ir, u[1] + 0.5 * F[1] * ir, u[2] + 0.5 * F[2] * ir};
-    const VD r = 1.0 - omega, fo = (1.0 - 0.5 * omega) * ir;
-    const VD A[6] = {u[0] * u[0] + r * pneq[0] + fo * 2.0 * u[0] * F[0],
-                     u[1] * u[1] + r * pneq[1] + fo * 2.0 * u[1] * F[1],
-                     u[2] * u[2] + r * pneq[2] + fo * 2.0 * u[2] * F[2],
-                     u[0] * u[1] + r * pneq[3] + fo * (u[0] * F[1] + u[1] * F[0]),
-                     u[0] * u[2] + r * pneq[4] + fo * (u[0] * F[2] + u[2] * F[0]),
-                     u[1] * u[2] + r * pneq[5] + fo * (u[1] * F[2] + u[2] * F[1])};
-    const VD trA = A[0] + A[1] + A[2];
-    const VD T = 1.5 * trA;
-    /* w_a (p + 3 e.m1 + 4.5 e.A.e - 1.5 trA) per pair (a, opp a): e.m1 changes sign, e.A.e does not, so
-     * both come from one evaluation (exact: 3 (-x) = -(3 x), p + (-y) = p - y); the rest direction is
-     * w_0 (p - 1.5 trA). See the header comment for why the skipped 0 * v terms cannot change a bit. */
+  VD pneq[6] = {m2[0] - p * cs2 - u[0] * u[0], m2[1] - p * cs2 - u[1] * u[1], m2[2] - p * cs2 - u[2] * u[2],
+                m2[3] - u[0] * u[1],           m2[4] - u[0] * u[2],           m2[5] - u[1] * u[2]};
+  if (LINK) {
+    /* the density-weighting link force, cell_forces_moments of step.c (docs/model.md 3.1), lane-wise with the
+     * same operations. Links beyond a wall face carry no density jump (dphi = +0, as link_dphi); a cell with
+     * no solid neighbour has no solid link. Lanes with sum |dphi| < 1e-12 keep the state unchanged (select,
+     * so not even the sign of a zero moves) and the block skips the solve when every lane does. */
+    const VI absm = (VI){0} + 0x7fffffffffffffffLL;
+    VD sum = {0};
 #pragma GCC unroll 27
-    for (int a = 0; a < Q; a++) {
-      const int ao = MSC_OPP(Q, a);
-      if (ao < a) continue; /* written with its partner */
-      if (ao == a) {
-        STO(gd + (size_t)a * n + c, MSC_W(Q, a) * (p - T));
-        continue;
-      }
-      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
-      const VD em3 = 3.0 * SUM3(ex, m1[0], ey, m1[1], ez, m1[2]);
-      VD eAe = SUM3(ex * ex, A[0], ey * ey, A[1], ez * ez, A[2]);
-      if (ex * ey != 0 || ex * ez != 0 || ey * ez != 0)
-        eAe = eAe + 2.0 * SUM3(ex * ey, A[3], ex * ez, A[4], ey * ez, A[5]);
-      const VD X = 4.5 * eAe;
-      STO(gd + (size_t)a * n + c, MSC_W(Q, a) * (((p + em3) + X) - T));
-      STO(gd + (size_t)ao * n + c, MSC_W(Q, ao) * (((p - em3) + X) - T));
+    for (int a = 1; a < Q; a++) {
+      const int ex = MSC_EX(Q, a, 0);
+      if (ends->lwall >> a & 1u) dphi[a] = (VD){0};
+      if (ex < 0 && (fix & 1) && ends->xwall0) dphi[a][0] = 0.0;
+      if (ex > 0 && (fix & 2) && ends->xwall1) dphi[a][BK_V - 1] = 0.0;
+      sum += (VD)((VI)dphi[a] & absm); /* fabs; adding the +0 of a wall link changes no bit */
     }
-  } else {
-    const VD uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-    const VD uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
-    const VD fo = 1.0 - 0.5 * omega;
-    const VD zu[3] = {0.0 * u[0], 0.0 * u[1], 0.0 * u[2]};
-    const VD zF[3] = {0.0 * F[0], 0.0 * F[1], 0.0 * F[2]};
+    const VI off = sum < 1e-12;
+    bool any = false;
+    for (int l = 0; l < BK_V; l++) any = any || !off[l];
+    if (any) {
+      VD gst[27];
+      COLLIDE(Q, mrt, g, p, u, F, pneq, omega, ir, gst, gd, n, c, nt);
+      const VD fu = (1.0 - 0.5 * omega) * 0.5 / rho;
+      const VD ut[3] = {u[0] + fu * F[0], u[1] + fu * F[1], u[2] + fu * F[2]};
+      const VD zt[3] = {0.0 * ut[0], 0.0 * ut[1], 0.0 * ut[2]};
+      /* f0; T_ij = sum w dphi e_i e_j (3 + 9 e.ut); v_i = sum w dphi e_i (sums from +0: ACC exact) */
+      VD f[3] = {{0}, {0}, {0}}, T[6] = {{0}, {0}, {0}, {0}, {0}, {0}}, v[3] = {{0}, {0}, {0}};
 #pragma GCC unroll 27
-    for (int a = 0; a < Q; a++) {
-      const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
-      const VD eu = TERM(ex, u[0], zu[0]) + TERM(ey, u[1], zu[1]) + TERM(ez, u[2], zu[2]);
-      const VD eF = TERM(ex, F[0], zF[0]) + TERM(ey, F[1], zF[1]) + TERM(ez, F[2], zF[2]);
-      const double w = MSC_W(Q, a);
-      const VD geq = w * (p + 3.0 * eu + 4.5 * eu * eu - 1.5 * uu);
-      const VD guo = w * (3.0 * eF + 9.0 * eu * eF - 3.0 * uF) * ir;
-      STO(gd + (size_t)a * n + c, g[a] - omega * (g[a] - geq) + fo * guo);
+      for (int a = 1; a < Q; a++) {
+        const int ex = MSC_EX(Q, a, 0), ey = MSC_EX(Q, a, 1), ez = MSC_EX(Q, a, 2);
+        const VD q = dphi[a] * (gst[a] + g[MSC_OPP(Q, a)]);
+        ACC(f[0], ex, q);
+        ACC(f[1], ey, q);
+        ACC(f[2], ez, q);
+        const VD wd = MSC_W(Q, a) * dphi[a];
+        const VD wt =
+            wd * (3.0 + 9.0 * (TERM(ex, ut[0], zt[0]) + TERM(ey, ut[1], zt[1]) + TERM(ez, ut[2], zt[2])));
+        ACC(T[0], ex * ex, wt); /* wt e_i e_j = +-wt exactly for e_i e_j = +-1 */
+        ACC(T[1], ey * ey, wt);
+        ACC(T[2], ez * ez, wt);
+        ACC(T[3], ex * ey, wt);
+        ACC(T[4], ex * ez, wt);
+        ACC(T[5], ey * ez, wt);
+        ACC(v[0], ex, wd);
+        ACC(v[1], ey, wd);
+        ACC(v[2], ez, wd);
+      }
+      const double hd2 = -0.5 * k->drho;
+      const VD hr = hd2 / rho;
+      const VD A00 = 1.0 - hr * (T[0] - 3.0 * v[0] * ut[0]), A01 = -hr * (T[3] - 3.0 * v[0] * ut[1]),
+               A02 = -hr * (T[4] - 3.0 * v[0] * ut[2]);
+      const VD A10 = -hr * (T[3] - 3.0 * v[1] * ut[0]), A11 = 1.0 - hr * (T[1] - 3.0 * v[1] * ut[1]),
+               A12 = -hr * (T[5] - 3.0 * v[1] * ut[2]);
+      const VD A20 = -hr * (T[4] - 3.0 * v[2] * ut[0]), A21 = -hr * (T[5] - 3.0 * v[2] * ut[1]),
+               A22 = 1.0 - hr * (T[2] - 3.0 * v[2] * ut[2]);
+      const VD r0 = hd2 * f[0], r1 = hd2 * f[1], r2 = hd2 * f[2];
+      const VD C00 = A11 * A22 - A12 * A21, C01 = A02 * A21 - A01 * A22, C02 = A01 * A12 - A02 * A11;
+      const VD C10 = A12 * A20 - A10 * A22, C11 = A00 * A22 - A02 * A20, C12 = A02 * A10 - A00 * A12;
+      const VD C20 = A10 * A21 - A11 * A20, C21 = A01 * A20 - A00 * A21, C22 = A00 * A11 - A01 * A10;
+      const VD idet = 1.0 / (A00 * C00 + A01 * C10 + A02 * C20);
+      const VD Fl[3] = {idet * (C00 * r0 + C01 * r1 + C02 * r2), idet * (C10 * r0 + C11 * r1 + C12 * r2),
+                        idet * (C20 * r0 + C21 * r1 + C22 * r2)};
+      /* add_force of step.c (its 0.5/rho is h2r, exactly) */
+      const VD un[3] = {u[0] + Fl[0] * h2r, u[1] + Fl[1] * h2r, u[2] + Fl[2] * h2r};
+      const VD pnn[6] = {pneq[0] + (u[0] * u[0] - un[0] * un[0]), pneq[1] + (u[1] * u[1] - un[1] * un[1]),
+                         pneq[2] + (u[2] * u[2] - un[2] * un[2]), pneq[3] + (u[0] * u[1] - un[0] * un[1]),
+                         pneq[4] + (u[0] * u[2] - un[0] * un[2]), pneq[5] + (u[1] * u[2] - un[1] * un[2])};
+#define BK_SEL(old, new) ((VD)(((VI)(old)&off) | ((VI)(new) & ~off)))
+      for (int i = 0; i < 6; i++) pneq[i] = BK_SEL(pneq[i], pnn[i]);
+      for (int d = 0; d < 3; d++) {
+        u[d] = BK_SEL(u[d], un[d]);
+        F[d] = BK_SEL(F[d], F[d] + Fl[d]);
+      }
+#undef BK_SEL
     }
   }
+  /* hydro_collide (sections 3.2, 3.3) */
+  COLLIDE(Q, mrt, g, p, u, F, pneq, omega, ir, NULL, gd, n, c, nt);
   if (two) {
     /* pull of h and phase_collide (section 2) */
     VD h[15];
@@ -304,27 +404,35 @@ BK_TARGET static void BK_FN(bk_run_)(const msc_bulk *bk, const double *const *gp
   /* streaming stores for the whole blocks when every population's block is aligned to the vector */
   const bool nt = BK_V > 1 && bk->stream && bk->n % BK_V == 0 && (uintptr_t)(gd + c) % (8 * BK_V) == 0 &&
                   (!hd || (uintptr_t)(hd + c) % (8 * BK_V) == 0);
-#define BK_CASE(Q_, QP_, M_)                                                                                 \
-  if (bk->q == Q_ && bk->qp == QP_ && bk->mrt == M_) {                                                       \
+#define BK_CASE(Q_, QP_, M_, L_)                                                                             \
+  if (bk->q == Q_ && bk->qp == QP_ && bk->mrt == M_ && bk->k.link_force == L_) {                             \
     size_t i = 0;                                                                                            \
     for (; i + BK_V <= (size_t)len; i += BK_V)                                                               \
-      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(i), x + i, c + i, pc + i, gd, hd, nt);          \
+      BK_FN(bk_block_)(bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(i), x + i, c + i, pc + i, gd, hd, nt, L_);      \
     if (i < (size_t)len) BK_FN(bk_block_)                                                                    \
-    (bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(last), x + last, c + last, pc + last, gd, hd, false);             \
+    (bk, Q_, QP_, M_, gp, hp, ends, BK_FIX(last), x + last, c + last, pc + last, gd, hd, false, L_);         \
     return;                                                                                                  \
   }
-  BK_CASE(19, 0, true)
-  BK_CASE(19, 7, true)
-  BK_CASE(19, 15, true)
-  BK_CASE(27, 0, true)
-  BK_CASE(27, 7, true)
-  BK_CASE(27, 15, true)
-  BK_CASE(19, 0, false)
-  BK_CASE(19, 7, false)
-  BK_CASE(19, 15, false)
-  BK_CASE(27, 0, false)
-  BK_CASE(27, 7, false)
-  BK_CASE(27, 15, false)
+  BK_CASE(19, 0, true, false)
+  BK_CASE(19, 7, true, false)
+  BK_CASE(19, 15, true, false)
+  BK_CASE(27, 0, true, false)
+  BK_CASE(27, 7, true, false)
+  BK_CASE(27, 15, true, false)
+  BK_CASE(19, 0, false, false)
+  BK_CASE(19, 7, false, false)
+  BK_CASE(19, 15, false, false)
+  BK_CASE(27, 0, false, false)
+  BK_CASE(27, 7, false, false)
+  BK_CASE(27, 15, false, false)
+  BK_CASE(19, 7, true, true)
+  BK_CASE(19, 15, true, true)
+  BK_CASE(27, 7, true, true)
+  BK_CASE(27, 15, true, true)
+  BK_CASE(19, 7, false, true)
+  BK_CASE(19, 15, false, true)
+  BK_CASE(27, 7, false, true)
+  BK_CASE(27, 15, false, true)
 #undef BK_CASE
 #undef BK_FIX
 }
@@ -360,6 +468,12 @@ BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const dou
     ends.g0[a] = e[0] > 0 ? BK_SRC(gs, a, bk->opp[a], e, 0) : NULL;
     ends.g1[a] = e[0] < 0 ? BK_SRC(gs, a, bk->opp[a], e, nx - 1) : NULL;
   }
+  /* links of this row that cross a wall face (the link force: no density jump there, link_dphi of step.c) */
+  ends.lwall = 0;
+  for (int a = 0; a < q; a++)
+    if (nby[1 + bk->e[a][1]] < 0 || nbz[1 + bk->e[a][2]] < 0) ends.lwall |= 1u << a;
+  ends.xwall0 = nbx[0] < 0;                /* x = 0: the links with e_x = -1 */
+  ends.xwall1 = nbx[3 * (nx - 1) + 2] < 0; /* x = nx - 1: the links with e_x = +1 */
   for (int a = 0; a < qp; a++) {
     const int *e = bk->ep[a];
     const int sy = nby[1 - e[1]], sz = nbz[1 - e[2]];
@@ -392,6 +506,7 @@ BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const dou
 }
 #endif
 
+#undef COLLIDE
 #undef SUM3
 #undef ACC
 #undef TERM

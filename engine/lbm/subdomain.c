@@ -84,6 +84,8 @@ void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, doub
   msc_velset vp;
   msc_velset_get(b->lat.phase_lattice, &vp);
   const double fw = 4.0 / b->lat.width_lat;
+  /* the equilibrium profile shifted by A cells (docs/model.md section 8); |4A/W| <= 50 keeps k finite */
+  const double k = exp(fmin(fmax(A * fw, -50.0), 50.0));
   const size_t n = b->n;
   double s = *added;
   for (int z = z_lo; z < z_hi; z++)
@@ -93,7 +95,7 @@ void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, doub
         if (solid_at(b, c)) continue;
         double *ph = &b->phi[msc_lbm_pad(b, x, y, z)];
         const double p = fmin(fmax(*ph, 0.0), 1.0);
-        const double target = fmin(fmax(*ph + A * fw * p * (1 - p), 0.0), 1.0);
+        const double target = p * k / (1.0 - p + p * k);
         const double d = target - *ph;
         if (d == 0.0) continue;
         for (int a = 0; a < vp.q; a++) b->h[b->cur][(size_t)a * n + c] += vp.w[a] * d;
@@ -137,6 +139,7 @@ void msc_lbm_sub_reduce_start(msc_reduction *out) {
   out->volume_fluid = 0;
   out->max_speed = 0;
   out->kinetic_energy = 0;
+  out->kinetic_energy_liquid = 0;
   out->phi_min = INFINITY;
   out->phi_max = -INFINITY;
   out->finite = true;
@@ -144,7 +147,7 @@ void msc_lbm_sub_reduce_start(msc_reduction *out) {
 
 void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction *out) {
   double vol = out->volume_liquid, cells = out->volume_fluid, vmax = out->max_speed, ke = out->kinetic_energy,
-         pmin = out->phi_min, pmax = out->phi_max;
+         kel = out->kinetic_energy_liquid, pmin = out->phi_min, pmax = out->phi_max;
   bool finite = out->finite;
   for (int z = z_lo; z < z_hi; z++)
     for (int y = 0; y < b->ny; y++)
@@ -160,6 +163,7 @@ void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction 
         vol += ph;
         cells += 1;
         ke += 0.5 * rho * u2;
+        kel += 0.5 * rho * u2 * fmin(fmax(ph, 0.0), 1.0);
         vmax = fmax(vmax, sqrt(u2));
         pmin = fmin(pmin, ph);
         pmax = fmax(pmax, ph);
@@ -168,6 +172,7 @@ void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction 
   out->volume_fluid = cells;
   out->max_speed = vmax;
   out->kinetic_energy = ke;
+  out->kinetic_energy_liquid = kel;
   out->phi_min = pmin;
   out->phi_max = pmax;
   out->finite = finite;

@@ -1,6 +1,9 @@
-/* Condensation / evaporation operator (docs/model.md section 8): delta phi = A 4 phi (1 - phi) / W on fluid
- * cells, A chosen so that the sum is the requested volume, phi clamped to [0, 1], and w_a delta phi added to
- * each h_a so the distributions carry the change. Clamping can lose volume: up to three passes. */
+/* Condensation / evaporation operator (docs/model.md section 8): the interface profile shifted by A cells
+ * along its normal, phi -> phi k / (1 - phi + phi k), k = exp(4 A / W) (lbm/subdomain.c), on fluid cells;
+ * A is first estimated from the linearisation, delta phi = A 4 phi (1 - phi) / W, and refined over passes
+ * until the sum is the requested volume; w_a delta phi is added to each h_a so the distributions carry the
+ * change. The linearisation itself, applied with a clamp, steepened the profile for shifts of a sizeable
+ * fraction of W and thinned films to a step (docs/stability.md item 21). */
 #include <math.h>
 
 #include "lbm/cpu_state.h"
@@ -14,15 +17,18 @@ int msc_lbm_change_volume(msc_lbm *b, double dvolume, double *applied, msc_error
   msc_lbm_phi_update(b);
   /* the z-range sums of lbm/subdomain.c over the whole lattice: the same loops, in the same order, that a
    * rank of a decomposed run applies to its slab */
-  double done = 0;
-  for (int pass = 0; pass < 3; pass++) {
+  double done = 0, shift = 0;
+  for (int pass = 0; pass < MSC_VOLUME_PASSES; pass++) {
     const double left = dvolume - done;
     if (fabs(left) <= 1e-12 * fmax(fabs(dvolume), 1e-300)) break;
     double band = 0;
     msc_lbm_sub_band(b, 0, b->nz, &band);
     if (band <= 1e-14) break; /* no interface to move */
+    const double A = msc_volume_pass_shift(shift, left / band);
+    if (A == 0.0) break; /* moved as far as one call may */
     double added = 0;
-    msc_lbm_sub_apply_volume(b, 0, b->nz, left / band, &added);
+    msc_lbm_sub_apply_volume(b, 0, b->nz, A, &added);
+    shift += A;
     done += added;
   }
   /* mean density changed: keep the body force reference consistent (docs/model.md section 3.1) */

@@ -676,8 +676,8 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
   if (!isfinite(dvolume)) return msc_error_set(err, "", "change_volume: volume %g is not finite", dvolume);
   if (ensure_phi(m, err)) return -1;
   /* volume.c, with each sum chained over the ranks */
-  double done = 0;
-  for (int pass = 0; pass < 3; pass++) {
+  double done = 0, shift = 0;
+  for (int pass = 0; pass < MSC_VOLUME_PASSES; pass++) {
     const double left = dvolume - done;
     if (fabs(left) <= 1e-12 * fmax(fabs(dvolume), 1e-300)) break;
     double band = 0;
@@ -685,11 +685,13 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
     msc_lbm_sub_band(m->local, m->own_lo, m->own_hi, &band);
     if (chain_end(m, &band, 1, err)) return -1;
     if (band <= 1e-14) break;
-    const double A = left / band;
+    const double A = msc_volume_pass_shift(shift, left / band);
+    if (A == 0.0) break;
     double added = 0;
     if (chain_begin(m, &added, 1, err)) return -1;
     msc_lbm_sub_apply_volume(m->local, m->own_lo, m->own_hi, A, &added);
     if (chain_end(m, &added, 1, err)) return -1;
+    shift += A;
     done += added;
   }
   double v[2] = {0, 0};
@@ -709,22 +711,23 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   if (m->size == 1) return msc_backend_cpu.reduce(m->local, out, err);
   if (ensure_phi(m, err)) return -1;
   /* the cell sums, chained: rank 0 starts, each rank continues in z order */
-  double v[7];
+  double v[8];
   msc_reduction r;
   memset(&r, 0, sizeof r);
   msc_lbm_sub_reduce_start(&r);
   v[0] = r.volume_liquid, v[1] = r.volume_fluid, v[2] = r.kinetic_energy, v[3] = r.max_speed;
-  v[4] = r.phi_min, v[5] = r.phi_max, v[6] = 1.0;
-  if (chain_begin(m, v, 7, err)) return -1;
+  v[4] = r.phi_min, v[5] = r.phi_max, v[6] = 1.0, v[7] = r.kinetic_energy_liquid;
+  if (chain_begin(m, v, 8, err)) return -1;
   r.volume_liquid = v[0], r.volume_fluid = v[1], r.kinetic_energy = v[2], r.max_speed = v[3];
-  r.phi_min = v[4], r.phi_max = v[5], r.finite = v[6] > 0.5;
+  r.phi_min = v[4], r.phi_max = v[5], r.finite = v[6] > 0.5, r.kinetic_energy_liquid = v[7];
   msc_lbm_sub_reduce_cells(m->local, m->own_lo, m->own_hi, &r);
   v[0] = r.volume_liquid, v[1] = r.volume_fluid, v[2] = r.kinetic_energy, v[3] = r.max_speed;
-  v[4] = r.phi_min, v[5] = r.phi_max, v[6] = r.finite ? 1.0 : 0.0;
-  if (chain_end(m, v, 7, err)) return -1;
+  v[4] = r.phi_min, v[5] = r.phi_max, v[6] = r.finite ? 1.0 : 0.0, v[7] = r.kinetic_energy_liquid;
+  if (chain_end(m, v, 8, err)) return -1;
   out->volume_liquid = m->plan.phase_field ? v[0] : v[1];
   out->volume_fluid = v[1];
   out->kinetic_energy = v[2];
+  out->kinetic_energy_liquid = v[7];
   out->max_speed = v[3];
   out->phi_min = v[4];
   out->phi_max = v[5];

@@ -13,14 +13,15 @@ static int mpi_fail(msc_error *err, const char *what, int rc) {
   return msc_error_set(err, "", "%s failed: %s (code %d)", what, s, rc);
 }
 
-enum { NSCALAR = 7 };
+enum { NSCALAR = 8 };
 
 int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err) {
   int ranks = 0, me = 0, rc;
   if ((rc = MPI_Comm_size(comm, &ranks)) != MPI_SUCCESS) return mpi_fail(err, "MPI_Comm_size", rc);
   if ((rc = MPI_Comm_rank(comm, &me)) != MPI_SUCCESS) return mpi_fail(err, "MPI_Comm_rank", rc);
-  const double mine[NSCALAR] = {r->volume_liquid, r->volume_fluid, r->kinetic_energy,    r->max_speed,
-                                r->phi_min,       r->phi_max,      r->finite ? 1.0 : 0.0};
+  const double mine[NSCALAR] = {
+      r->volume_liquid, r->volume_fluid, r->kinetic_energy,     r->max_speed,
+      r->phi_min,       r->phi_max,      r->finite ? 1.0 : 0.0, r->kinetic_energy_liquid};
   double *all = malloc((size_t)ranks * NSCALAR * sizeof *all);
   if (!all) return msc_error_set(err, "", "out of memory gathering reductions of %d ranks", ranks);
   rc = MPI_Allgather(mine, NSCALAR, MPI_DOUBLE, all, NSCALAR, MPI_DOUBLE, comm);
@@ -40,11 +41,13 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
     if (v[4] < s[4]) s[4] = v[4];
     if (v[5] > s[5]) s[5] = v[5];
     if (v[6] < s[6]) s[6] = v[6];
+    s[7] += v[7];
   }
   free(all);
   r->volume_liquid = s[0];
   r->volume_fluid = s[1];
   r->kinetic_energy = s[2];
+  r->kinetic_energy_liquid = s[7];
   r->max_speed = s[3];
   r->phi_min = s[4];
   r->phi_max = s[5];

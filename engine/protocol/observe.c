@@ -34,6 +34,7 @@ static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   o->phi_max = red.phi_max;
   o->max_velocity = red.max_speed * lat->velocity_scale_si;
   o->kinetic_energy = red.kinetic_energy;
+  o->kinetic_energy_liquid = red.kinetic_energy_liquid;
   o->volume_liquid = red.volume_liquid * lat->volume_scale_si;
   o->volume_void = red.volume_fluid * lat->volume_scale_si;
   o->volume_total = (double)c->cells * lat->volume_scale_si;
@@ -119,6 +120,11 @@ int msc_run_observe(msc_run_ctx *c, msc_error *err) {
     o->saturation = NAN;
     o->max_velocity = c->dem ? max_abs3(c->velocity_si, c->n_grains) : 0.0;
     o->kinetic_energy = c->dem ? msc_dem_kinetic_energy(c->dem) : 0.0;
+  }
+  o->grain_speed_max = 0.0;
+  for (int g = 0; c->dem && g < c->n_grains; g++) {
+    const double *v = c->velocity_si + 3 * g;
+    o->grain_speed_max = fmax(o->grain_speed_max, sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
   }
   observe_stress(c);
   return 0;

@@ -21,7 +21,9 @@ typedef struct msc_obs {
   double volume_liquid, volume_void, volume_total;
   double saturation, water_content, suction, p_cap, chi;
   double max_velocity;
-  double kinetic_energy; /* J (DEM) or lattice kinetic energy (fluid), for the dry residual */
+  double kinetic_energy;        /* J (DEM) or lattice kinetic energy (fluid), for the dry residual */
+  double kinetic_energy_liquid; /* lattice units: the liquid's share (phi-weighted), for the flow gate */
+  double grain_speed_max;       /* m/s, the fastest grain of the DEM (0 without one), for the flow gate */
   bool finite;
   double phi_min, phi_max;
   int n_liquid_clusters, n_gas_clusters;
@@ -53,9 +55,15 @@ typedef struct msc_cursor {
   double prev_body_volume[MSC_RESIDUAL_BODIES];
   bool have_prev;
   double time_si; /* physical time */
+  /* a volume increment larger than one change_volume call may move the interface is applied in pieces
+   * (stages.c): what is still to add (cells), what was asked and added so far, and the steps since the last
+   * piece */
+  double volume_pending_lat, volume_asked_lat, volume_added_lat;
+  long volume_piece_steps;
+  int volume_pieces;
 } msc_cursor;
 
-#define MSC_CURSOR_MAGIC 0x4d534332u /* "MSC2": with the liquid bodies of the residual */
+#define MSC_CURSOR_MAGIC 0x4d534333u /* "MSC3": with the volume increment applied in pieces */
 
 typedef struct msc_run_ctx {
   const msc_run_options *opt;

@@ -20,6 +20,10 @@
 #define MSC_CALM_WINDOWS 2 /* consecutive windows below tolerance that count as equilibrium */
 /* and the flow below this capillary number mu_l u_rms / sigma (two fluids; flow_capillary_number) */
 #define MSC_EQUILIBRIUM_CA_MAX 0.05
+/* Steps of relaxation between the pieces of a volume increment that moves the interface by more than
+ * MSC_VOLUME_SHIFT_MAX cells (docs/protocol.md, docs/stability.md item 21): the profile and the contact lines
+ * settle over ~W^2 / M steps, and the interface then moves at most 1 cell per 100 steps. */
+#define MSC_VOLUME_PIECE_STEPS 100
 
 static int n_segments(const msc_stage *st) {
   switch (st->kind) {
@@ -57,10 +61,17 @@ static long stage_max_steps(const msc_run_ctx *c, const msc_stage *st) {
 
 /* Advances the main loop by n steps: lattice steps (with DEM sub-steps and a solid-map update per step when
  * grains move) or DEM steps for a dry scene. Polls the caller for cancellation every few steps. */
+static int apply_volume_piece(msc_run_ctx *c, msc_error *err);
+
 static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
   const long poll_every = 16;
   for (long done = 0; done < n;) {
     long chunk = n - done < poll_every ? n - done : poll_every;
+    if (c->cur.volume_pending_lat != 0.0) { /* the next piece of a volume increment, when it is due */
+      if (c->cur.volume_piece_steps >= MSC_VOLUME_PIECE_STEPS && apply_volume_piece(c, err)) return -1;
+      const long to_piece = MSC_VOLUME_PIECE_STEPS - c->cur.volume_piece_steps;
+      if (c->cur.volume_pending_lat != 0.0 && to_piece > 0 && to_piece < chunk) chunk = to_piece;
+    }
     if (c->plan.lattice && !c->plan.coupling) {
       if (c->ops->step(c->backend, chunk, err)) return -1;
       if (c->dem && msc_dem_advance_dry(c, chunk, err)) return -1;
@@ -75,6 +86,7 @@ static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
     done += chunk;
     c->cur.step += chunk;
     c->cur.segment_steps += chunk;
+    c->cur.volume_piece_steps += chunk;
     c->cur.time_si += (double)chunk * c->dt_si;
     if (c->opt->cb.control && c->opt->cb.control(c->opt->cb.user) == MSC_CONTROL_CANCEL) {
       *cancelled = true;
@@ -163,17 +175,20 @@ static double window_residual(msc_run_ctx *c, long steps) {
   return r;
 }
 
-/* The flow as a capillary number mu_l u_rms / sigma, u_rms = sqrt(2 E_kin / (rho_l V_l)) the root-mean-square
- * speed the fluid's kinetic energy gives the liquid (two fluids; NAN otherwise). At rest only the spurious
- * currents of the discrete interface remain, and they are local: measured 0.004 on the CI doublet,
- * 0.018-0.026 on the standing wet assembly (whose fastest cell is at 0.13-0.20), 0.08-0.09 with a grain
- * flying at 10 m/s (docs/protocol.md, "Equilibrium"). */
+/* The flow as a capillary number mu_l u / sigma: the larger of the liquid's root-mean-square speed
+ * u_rms = sqrt(2 E_l / (rho_l V_l)), E_l its kinetic energy (cells weighted by phi: the gas's share, divided
+ * by the liquid's mass, would count the gas's speeds a thousand times over in a box mostly of gas), and the
+ * fastest grain's speed (a grain flying through gas stirs little liquid). Two fluids, NAN otherwise. At rest
+ * only the spurious currents of the discrete interface remain, and they are local: measured 0.0016 on the CI
+ * doublet and 0.011-0.014 on the standing wet assembly of couple_assembly; a grain flying at 10 m/s through
+ * a bridge reads 0.14 from its speed, 0.034 from the liquid's (docs/protocol.md, "Equilibrium"). */
 static double flow_capillary_number(const msc_run_ctx *c) {
   if (!c->plan.lattice || !c->plan.phase_field || !(c->scene.surface_tension > 0)) return NAN;
   const double volume_cells = c->obs.volume_liquid / c->lat.volume_scale_si;
   if (!(volume_cells > 0)) return NAN;
-  const double u_rms_lat = sqrt(2.0 * c->obs.kinetic_energy / (c->lat.rho_liquid_lat * volume_cells));
-  return c->scene.liquid.viscosity * u_rms_lat * c->lat.velocity_scale_si / c->scene.surface_tension;
+  const double u_rms_lat = sqrt(2.0 * c->obs.kinetic_energy_liquid / (c->lat.rho_liquid_lat * volume_cells));
+  const double u_si = fmax(u_rms_lat * c->lat.velocity_scale_si, c->obs.grain_speed_max);
+  return c->scene.liquid.viscosity * u_si / c->scene.surface_tension;
 }
 
 static int check_divergence(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
@@ -248,11 +263,41 @@ static int segment_action(msc_run_ctx *c, const msc_stage *st, msc_error *err) {
     return 0;
   }
   if (!c->plan.phase_field) return msc_error_set(err, "", "stage '%s' needs two fluids", st->name);
-  const double dv = target_lat - c->obs.volume_liquid / vol_scale;
+  c->cur.volume_asked_lat = target_lat - c->obs.volume_liquid / vol_scale;
+  c->cur.volume_pending_lat = c->cur.volume_asked_lat;
+  c->cur.volume_added_lat = 0.0;
+  c->cur.volume_pieces = 0;
+  return apply_volume_piece(c, err);
+}
+
+/* One piece of the current volume increment: as much of what is pending as one change_volume call moves
+ * (at most MSC_VOLUME_SHIFT_MAX cells of interface); the rest follows every MSC_VOLUME_PIECE_STEPS steps
+ * (advance), and the stage cannot end before it is all in. A piece that adds nothing (no interface left)
+ * ends the increment with what was added. */
+static int apply_volume_piece(msc_run_ctx *c, msc_error *err) {
+  const msc_stage *st = &c->scene.stages[c->cur.stage];
+  const double vol_scale = c->lat.volume_scale_si, asked = c->cur.volume_asked_lat;
   double applied = 0.0;
-  if (c->ops->change_volume(c->backend, dv, &applied, err)) return -1;
-  msc_run_log(c, "stage %s: volume change %.4g m^3 asked, %.4g applied", st->name, dv * vol_scale,
-              applied * vol_scale);
+  if (c->ops->change_volume(c->backend, c->cur.volume_pending_lat, &applied, err)) return -1;
+  c->cur.volume_added_lat += applied;
+  c->cur.volume_pieces++;
+  c->cur.volume_piece_steps = 0;
+  const double left = asked - c->cur.volume_added_lat;
+  const bool complete = fabs(left) <= 1e-9 * fmax(fabs(asked), 1e-300);
+  const bool stuck = fabs(applied) <= 1e-12 * fmax(fabs(asked), 1e-300);
+  c->cur.volume_pending_lat = complete || stuck ? 0.0 : left;
+  if (c->cur.volume_pending_lat == 0.0) {
+    if (c->cur.volume_pieces == 1)
+      msc_run_log(c, "stage %s: volume change %.4g m^3 asked, %.4g applied", st->name, asked * vol_scale,
+                  c->cur.volume_added_lat * vol_scale);
+    else
+      msc_run_log(
+          c,
+          "stage %s: volume change %.4g m^3 asked, %.4g applied in %d pieces of at most %.3g cells of "
+          "interface shift, %d steps apart",
+          st->name, asked * vol_scale, c->cur.volume_added_lat * vol_scale, c->cur.volume_pieces,
+          (double)MSC_VOLUME_SHIFT_MAX, MSC_VOLUME_PIECE_STEPS);
+  }
   return 0;
 }
 
@@ -320,9 +365,11 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
   bool done;
   if (to_equilibrium) {
     const double ca = flow_capillary_number(c);
-    const bool flow_calm = !(ca > MSC_EQUILIBRIUM_CA_MAX); /* NAN (one fluid, dry): the residual decides */
-    c->cur.calm_windows =
-        c->cur.residual < tol && flow_calm && !walls_withdrawing(c, st) ? c->cur.calm_windows + 1 : 0;
+    const bool flow_calm = !(ca > MSC_EQUILIBRIUM_CA_MAX);   /* NAN (one fluid, dry): the residual decides */
+    const bool volume_in = c->cur.volume_pending_lat == 0.0; /* every piece of the increment applied */
+    c->cur.calm_windows = c->cur.residual < tol && flow_calm && volume_in && !walls_withdrawing(c, st)
+                              ? c->cur.calm_windows + 1
+                              : 0;
     done = c->cur.calm_windows >= MSC_CALM_WINDOWS;
     within = c->cur.residual > 0 ? fmin(1.0, log10(fmax(c->cur.residual, 1e-300)) / log10(tol)) : 1.0;
     if (!done && c->cur.segment_steps >= stage_max_steps(c, st)) {
@@ -330,8 +377,8 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
       if (!flow_calm)
         return msc_error_set(
             err, "",
-            "stage '%s' did not reach equilibrium within %ld steps: the fluid still flows at "
-            "rms capillary number %.3g > %.3g (residual %.3g, tolerance %.3g; raise max_steps, or "
+            "stage '%s' did not reach equilibrium within %ld steps: the liquid or a grain still "
+            "moves at capillary number %.3g > %.3g (residual %.3g, tolerance %.3g; raise max_steps, or "
             "check the stability report)",
             st->name, c->cur.segment_steps, ca, MSC_EQUILIBRIUM_CA_MAX, c->cur.residual, tol);
       return msc_error_set(
@@ -381,8 +428,13 @@ int msc_run_stages(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
         snprintf(name, sizeof name, "%s", st->name);
       if (msc_run_emit_stage(c, name, err)) return -1;
       if (c->scene.record.snapshot_mode == MSC_SNAPSHOT_STAGE_END && msc_run_emit_snapshot(c, err)) return -1;
-      msc_run_log(c, "stage '%s' reached its end at step %ld (residual %.3g)", name, c->cur.step,
-                  c->cur.residual);
+      const double ca = flow_capillary_number(c);
+      if (isnan(ca))
+        msc_run_log(c, "stage '%s' reached its end at step %ld (residual %.3g)", name, c->cur.step,
+                    c->cur.residual);
+      else
+        msc_run_log(c, "stage '%s' reached its end at step %ld (residual %.3g, flow capillary number %.3g)",
+                    name, c->cur.step, c->cur.residual, ca);
       c->cur.phase = 0;
       if (++c->cur.segment >= nseg) {
         c->cur.segment = 0;

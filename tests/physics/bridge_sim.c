@@ -309,6 +309,27 @@ fail:
 
 /* Steps until the forces and the velocity are steady: the relative change of the force vector (all grains)
  * over one window below force_tol and max |u| below speed_tol, in two consecutive windows; or max_steps. */
+/* A volume increment as the protocol applies it (engine/protocol/stages.c): one change_volume call moves the
+ * interface by at most MSC_VOLUME_SHIFT_MAX cells, the rest follows in pieces 100 steps apart. */
+static int sim_change_volume(sim *s, double dv, char *msg, int msg_n) {
+  double added = 0.0;
+  for (int piece = 0; piece < 1000; piece++) {
+    double applied = 0.0;
+    msc_error err;
+    if (piece > 0 && s->ops->step(s->b, 100, &err)) {
+      snprintf(msg, (size_t)msg_n, "%s", err.message);
+      return -1;
+    }
+    if (s->ops->change_volume(s->b, dv - added, &applied, &err)) {
+      snprintf(msg, (size_t)msg_n, "%s", err.message);
+      return -1;
+    }
+    added += applied;
+    if (fabs(dv - added) <= 1e-9 * fabs(dv) || fabs(applied) <= 1e-12 * fabs(dv)) return 0;
+  }
+  return 0;
+}
+
 static int sim_equilibrate(sim *s, const bridge_numerics *num, bridge_state *st, char *msg, int msg_n) {
   msc_error err;
   double t0 = now_s();
@@ -542,10 +563,7 @@ int triplet_run(const triplet_case *tc, const bridge_numerics *num, triplet_resu
     if (k > 0) {
       double dv = drying ? (tc->v_min - out->pts[tc->increments_up].eq.volume) / tc->increments_down
                          : (tc->v_max - out->pts[0].eq.volume) / tc->increments_up;
-      double applied = 0.0;
-      msc_error err;
-      if (s.ops->change_volume(s.b, dv / scale, &applied, &err)) {
-        snprintf(msg, (size_t)msg_n, "%s", err.message);
+      if (sim_change_volume(&s, dv / scale, msg, msg_n)) {
         rc = -1;
         break;
       }

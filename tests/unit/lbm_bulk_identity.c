@@ -102,8 +102,9 @@ static int check_scene(const gpu_scene *s, const double *pressure) {
     void *blob = run_variant(s, pressure, variants[v], &size, &bulk, &link);
     CHECK(blob != NULL, "%s %s: run failed", s->name, names[v]);
     if (!blob) continue;
-    /* the link-force option (docs/model.md 3.1) has no bulk path yet: those scenes must stay generic */
-    const int want_bulk = !link;
+    /* every scene takes the bulk path, the link-force option (docs/model.md 3.1) included */
+    const int want_bulk = 1;
+    (void)link;
     CHECK(bulk == want_bulk, "%s %s: bulk path %s", s->name, names[v], bulk ? "taken" : "not taken");
     const long d = size == ref_size ? first_difference(blob, ref, size) : 0;
     CHECK(size == ref_size && d < 0, "%s %s: checkpoint differs from the generic path (double %ld of %zu)",

@@ -42,10 +42,11 @@ typedef struct msc_solids {
 
 /* Per-record reductions; arrays are caller-owned and sized 3 * n_spheres (may be NULL when no spheres). */
 typedef struct msc_reduction {
-  double volume_liquid;  /* sum of phi over fluid cells (cells) */
-  double volume_fluid;   /* number of fluid (non-solid) cells */
-  double max_speed;      /* max |u| over fluid cells */
-  double kinetic_energy; /* sum 1/2 rho u^2 */
+  double volume_liquid;         /* sum of phi over fluid cells (cells) */
+  double volume_fluid;          /* number of fluid (non-solid) cells */
+  double max_speed;             /* max |u| over fluid cells */
+  double kinetic_energy;        /* sum 1/2 rho u^2 */
+  double kinetic_energy_liquid; /* sum 1/2 rho u^2 phi, phi clamped to [0, 1]: the liquid's share */
   double phi_min, phi_max;
   bool finite;            /* false if any NaN/Inf was met */
   double *force;          /* total fluid force on each sphere */
@@ -63,6 +64,22 @@ typedef struct msc_reduction {
 
 typedef struct msc_backend msc_backend; /* opaque, owned by the implementation */
 
+/* Passes of change_volume: the shift's first estimate is linear in it, each pass corrects what the profile's
+ * curvature left (docs/model.md section 8). */
+#define MSC_VOLUME_PASSES 8
+/* The most one change_volume call moves the interface, in cells along its normal: a larger increment is
+ * applied in pieces with relaxation between them (engine/protocol/stages.c; docs/stability.md item 21). */
+#define MSC_VOLUME_SHIFT_MAX 1.0
+
+/* The shift of the next pass of change_volume: a, unless the shifts so far plus a would move the interface
+ * by more than MSC_VOLUME_SHIFT_MAX cells (shifts compose, so their sum is the net move). 0: stop. */
+static inline double msc_volume_pass_shift(double shift_so_far, double a) {
+  const double total = shift_so_far + a;
+  if (total > MSC_VOLUME_SHIFT_MAX) return MSC_VOLUME_SHIFT_MAX - shift_so_far;
+  if (total < -MSC_VOLUME_SHIFT_MAX) return -MSC_VOLUME_SHIFT_MAX - shift_so_far;
+  return a;
+}
+
 typedef struct msc_backend_ops {
   const char *name; /* "cpu" or "cuda" */
   /* Allocates what the plan turns on. device_index is ignored by cpu. */
@@ -75,8 +92,10 @@ typedef struct msc_backend_ops {
   int (*init_fields)(msc_backend *b, const double *phi, const double *pressure, msc_error *err);
   /* Advances n time steps. */
   int (*step)(msc_backend *b, long n, msc_error *err);
-  /* Condensation (dvolume > 0) or evaporation (< 0) in cells, spread over the interface band (model.md).
-   * *applied receives the volume actually added after clamping phi to [0, 1]. */
+  /* Condensation (dvolume > 0) or evaporation (< 0) in cells: the interface profile shifted along its normal,
+   * the shift refined over at most MSC_VOLUME_PASSES passes and at most MSC_VOLUME_SHIFT_MAX cells in all
+   * (docs/model.md section 8). *applied receives the volume actually added: less than asked when the shift
+   * reached its limit (call again after the field relaxed) or no interface is left to move. */
   int (*change_volume)(msc_backend *b, double dvolume, double *applied, msc_error *err);
   int (*reduce)(msc_backend *b, msc_reduction *out, msc_error *err);
   /* Copies one field to host memory, [z][y][x] order: PHI, PRESSURE (lattice pressure p), SOLID (0/1 as
