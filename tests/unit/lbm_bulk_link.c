@@ -14,75 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../gpu/scenes.h"
 #include "check.h"
-#include "lbm/cpu_state.h"
-#include "lbm/kernel_params.h"
-#include "lbm/step_bulk.h"
-
-#define STEPS 30 /* every population streams through several blocks and row ends */
-
-/* runs scene s (its protocol, at most STEPS steps) with one kernel variant; returns the checkpoint blob */
-static void *run_variant(const gpu_scene *s0, int variant, size_t *size, int *bulk_on, int *link_force) {
-  gpu_scene s = *s0;
-  const msc_backend_ops *ops = &msc_backend_cpu;
-  msc_backend *b = NULL;
-  msc_error err;
-  void *blob = NULL;
-  const long steps = s.steps < STEPS ? s.steps : STEPS;
-  if (ops->create(&s.lat, &s.plan, 0, &b, &err)) {
-    fprintf(stderr, "%s: create: %s\n", s.name, err.message);
-    return NULL;
-  }
-  b->kernel_variant = variant;
-  msc_solids sol;
-  scene_solids(&s, &sol);
-  if (ops->set_solids(b, &sol, &err) || ops->init_fields(b, s.phi, NULL, &err)) goto fail;
-  msc_bulk bk;
-  *bulk_on = msc_lbm_bulk_prepare(b, &bk);
-  msc_kparams k;
-  msc_kparams_make(b, &k);
-  *link_force = k.link_force;
-  long done = 0;
-  int vc = 0;
-  while (done < steps) {
-    long chunk = steps - done;
-    if (s.moving && chunk > s.resolid) chunk = s.resolid;
-    if (s.volume_change && vc < 2) {
-      const long at = (vc + 1) * steps / 3;
-      if (chunk > at - done) chunk = at - done;
-    }
-    if (ops->step(b, chunk, &err)) goto fail;
-    done += chunk;
-    if (s.moving && done < steps) {
-      for (int i = 0; i < s.n_spheres; i++)
-        for (int d = 0; d < 3; d++) s.spheres[i].center[d] += s.spheres[i].velocity[d] * chunk;
-      scene_solids(&s, &sol);
-      if (ops->set_solids(b, &sol, &err)) goto fail;
-    }
-    if (s.volume_change && vc < 2 && done == (vc + 1) * steps / 3) {
-      double applied;
-      if (ops->change_volume(b, vc == 0 ? s.dv : -0.5 * s.dv, &applied, &err)) goto fail;
-      vc++;
-    }
-  }
-  if (ops->save_state(b, &blob, size, &err)) goto fail;
-  ops->destroy(b);
-  return blob;
-fail:
-  fprintf(stderr, "%s: %s\n", s.name, err.message);
-  ops->destroy(b);
-  free(blob);
-  return NULL;
-}
-
-/* number of the first differing double of the blobs (header included), -1 if equal */
-static long first_difference(const void *a, const void *b, size_t size) {
-  const unsigned char *x = a, *y = b;
-  for (size_t i = 0; i < size; i++)
-    if (x[i] != y[i]) return (long)(i / sizeof(double));
-  return -1;
-}
+#include "lbm_bulk_run.h"
 
 /* largest |a - b| over the doubles of two blobs of one size (0 when identical) */
 static double max_abs_difference(const void *a, const void *b, size_t size) {
@@ -98,7 +31,7 @@ static double max_abs_difference(const void *a, const void *b, size_t size) {
 static void check_scene(const gpu_scene *s) {
   size_t ref_size = 0;
   int bulk_ref = 0, link = 0;
-  void *ref = run_variant(s, MSC_LBM_KERNEL_GENERIC, &ref_size, &bulk_ref, &link);
+  void *ref = run_variant(s, NULL, MSC_LBM_KERNEL_GENERIC, &ref_size, &bulk_ref, &link);
   CHECK(ref != NULL, "%s: the generic run failed", s->name);
   if (!ref) return;
   CHECK(!bulk_ref, "%s: the generic variant must not take the bulk path", s->name);
@@ -113,7 +46,7 @@ static void check_scene(const gpu_scene *s) {
     }
     size_t size = 0;
     int bulk = 0;
-    void *blob = run_variant(s, variants[v], &size, &bulk, &link);
+    void *blob = run_variant(s, NULL, variants[v], &size, &bulk, &link);
     CHECK(blob != NULL, "%s %s: run failed", s->name, names[v]);
     if (!blob) continue;
     CHECK(bulk, "%s %s: the bulk path is not taken with the link force", s->name, names[v]);
