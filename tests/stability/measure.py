@@ -11,8 +11,8 @@ measure(spec_path, h5_path) returns a dict of plain numbers; which ones depends 
                                      phi = 1/2 surface of the last snapshot (contact_angle_error_deg against the
                                      spec, wetted_fraction of the wall layer)
   stage_volume_drift, stage_force_drift   relative change of V_w and of |F| on grain 0 over the last stage
-  stage0_volume_first_over_end       V_w at the first record over V_w at the last record of the first stage (an
-                                     increment applied in pieces is not all in at the first record)
+  stage0_volume_first_over_end       V_w at the first record after step 0 over V_w at the last record of the
+                                     first stage (an increment applied in pieces is not all in after a window)
   grain_speed_max                    largest grain speed over the run (m/s)
   kinetic_energy_ratio               translational kinetic energy of the grains, last record / first record
 """
@@ -132,7 +132,7 @@ def measure(spec_path, h5_path):
         if v is not None and np.isfinite(v[0]) and v[0] > 0:
             m["volume_drift"] = float((v[-1] - v[0]) / v[0])
         if v is not None and "stage" in s:
-            first = np.flatnonzero(s["stage"][:] == s["stage"][0])
+            first = np.flatnonzero((s["stage"][:] == s["stage"][0]) & (s["step"][:] > 0))
             if len(first) and v[first[-1]] > 0:
                 m["stage0_volume_first_over_end"] = float(v[first[0]] / v[first[-1]])
         rows = _stage_rows(f)
