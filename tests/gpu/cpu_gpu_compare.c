@@ -230,7 +230,7 @@ static void report(const char *scene, const char *what, const double *gpu, const
 
 typedef struct run_out {
   double *phi, *p, *u, *solid;
-  double red[6];
+  double red[7];
   double *force; /* 18 per sphere: force, pressure part, viscous part, torque, coupling force and torque */
   double applied[2];
   double seconds;
@@ -275,7 +275,7 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
     return -1;
   }
   o->red[0] = r.volume_liquid, o->red[1] = r.volume_fluid, o->red[2] = r.kinetic_energy;
-  o->red[3] = r.max_speed, o->red[4] = r.phi_min, o->red[5] = r.phi_max;
+  o->red[3] = r.max_speed, o->red[4] = r.phi_min, o->red[5] = r.phi_max, o->red[6] = r.kinetic_energy_liquid;
   if (!r.finite) fprintf(stderr, "%s: %s reports non-finite values\n", s->name, ops->name);
   memcpy(o->force, f, (size_t)ns * 18 * sizeof(double));
   free(f);
@@ -381,6 +381,7 @@ static void compare(const gpu_scene *s, const char *tag, const run_out *g, const
   report(name, "solid map", g->solid, c->solid, n, 0.0);
   report(name, "volume,cells", g->red, c->red, 2, tol);
   report(name, "kinetic energy", g->red + 2, c->red + 2, 1, tol);
+  report(name, "liquid kinetic energy", g->red + 6, c->red + 6, 1, tol);
   report(name, "max speed", g->red + 3, c->red + 3, 1, tol);
   report(name, "phi range", g->red + 4, c->red + 4, 2, tol);
   const int ns = s->n_spheres;
