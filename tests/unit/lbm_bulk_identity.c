@@ -19,29 +19,23 @@ static int check_scene(const gpu_scene *s, const double *pressure) {
   void *ref = run_variant(s, pressure, MSC_LBM_KERNEL_GENERIC, &ref_size, &bulk_ref, &link);
   REQUIRE(ref != NULL, "%s: the generic run failed", s->name);
   CHECK(!bulk_ref, "%s: the generic variant must not take the bulk path", s->name);
-  /* avx512s: the streaming stores of large lattices (step_bulk.h), forced on these small ones */
-  const int variants[4] = {MSC_LBM_KERNEL_SSE2, MSC_LBM_KERNEL_AVX2, MSC_LBM_KERNEL_AVX512,
-                           MSC_LBM_KERNEL_AVX512_STREAM};
-  const char *names[4] = {"sse2", "avx2", "avx512", "avx512s"};
-  for (int v = 0; v < 4; v++) {
-    if (!msc_lbm_bulk_supported(variants[v])) {
-      printf("%-24s %-7s not supported by this CPU: not run\n", s->name, names[v]);
+  for (int v = 0; v < MSC_BULK_VARIANTS; v++) {
+    if (!msc_lbm_bulk_supported(msc_bulk_variants[v])) {
+      printf("%-24s %-7s not supported by this CPU: not run\n", s->name, msc_bulk_variant_names[v]);
       continue;
     }
     size_t size = 0;
     int bulk = 0;
-    void *blob = run_variant(s, pressure, variants[v], &size, &bulk, &link);
-    CHECK(blob != NULL, "%s %s: run failed", s->name, names[v]);
+    void *blob = run_variant(s, pressure, msc_bulk_variants[v], &size, &bulk, &link);
+    CHECK(blob != NULL, "%s %s: run failed", s->name, msc_bulk_variant_names[v]);
     if (!blob) continue;
     /* every scene takes the bulk path, the link-force option (docs/model.md 3.1) included */
-    const int want_bulk = 1;
-    (void)link;
-    CHECK(bulk == want_bulk, "%s %s: bulk path %s", s->name, names[v], bulk ? "taken" : "not taken");
+    CHECK(bulk, "%s %s: bulk path not taken", s->name, msc_bulk_variant_names[v]);
     const long d = size == ref_size ? first_difference(blob, ref, size) : 0;
     CHECK(size == ref_size && d < 0, "%s %s: checkpoint differs from the generic path (double %ld of %zu)",
-          s->name, names[v], d, size / sizeof(double));
-    printf("%-24s %-7s %s %zu bytes %s\n", s->name, names[v], bulk ? "bulk   " : "generic", size,
-           d < 0 ? "identical" : "DIFFER");
+          s->name, msc_bulk_variant_names[v], d, size / sizeof(double));
+    printf("%-24s %-7s %s %zu bytes %s\n", s->name, msc_bulk_variant_names[v], bulk ? "bulk   " : "generic",
+           size, d < 0 ? "identical" : "DIFFER");
     free(blob);
   }
   free(ref);

@@ -36,25 +36,22 @@ static void check_scene(const gpu_scene *s) {
   if (!ref) return;
   CHECK(!bulk_ref, "%s: the generic variant must not take the bulk path", s->name);
   CHECK(link, "%s: the link force is not on", s->name);
-  const int variants[4] = {MSC_LBM_KERNEL_SSE2, MSC_LBM_KERNEL_AVX2, MSC_LBM_KERNEL_AVX512,
-                           MSC_LBM_KERNEL_AVX512_STREAM};
-  const char *names[4] = {"sse2", "avx2", "avx512", "avx512s"};
-  for (int v = 0; v < 4; v++) {
-    if (!msc_lbm_bulk_supported(variants[v])) {
-      printf("%-24s %-7s not supported by this CPU: not run\n", s->name, names[v]);
+  for (int v = 0; v < MSC_BULK_VARIANTS; v++) {
+    if (!msc_lbm_bulk_supported(msc_bulk_variants[v])) {
+      printf("%-24s %-7s not supported by this CPU: not run\n", s->name, msc_bulk_variant_names[v]);
       continue;
     }
     size_t size = 0;
     int bulk = 0;
-    void *blob = run_variant(s, NULL, variants[v], &size, &bulk, &link);
-    CHECK(blob != NULL, "%s %s: run failed", s->name, names[v]);
+    void *blob = run_variant(s, NULL, msc_bulk_variants[v], &size, &bulk, &link);
+    CHECK(blob != NULL, "%s %s: run failed", s->name, msc_bulk_variant_names[v]);
     if (!blob) continue;
-    CHECK(bulk, "%s %s: the bulk path is not taken with the link force", s->name, names[v]);
+    CHECK(bulk, "%s %s: the bulk path is not taken with the link force", s->name, msc_bulk_variant_names[v]);
     const long d = size == ref_size ? first_difference(blob, ref, size) : 0;
     CHECK(size == ref_size && d < 0, "%s %s: checkpoint differs from the generic path (double %ld of %zu)",
-          s->name, names[v], d, size / sizeof(double));
-    printf("%-24s %-7s %s %zu bytes %s", s->name, names[v], bulk ? "bulk   " : "generic", size,
-           d < 0 ? "identical\n" : "DIFFER");
+          s->name, msc_bulk_variant_names[v], d, size / sizeof(double));
+    printf("%-24s %-7s %s %zu bytes %s", s->name, msc_bulk_variant_names[v], bulk ? "bulk   " : "generic",
+           size, d < 0 ? "identical\n" : "DIFFER");
     if (d >= 0 && size == ref_size) printf(" (max |difference| %.3g)\n", max_abs_difference(blob, ref, size));
     free(blob);
   }

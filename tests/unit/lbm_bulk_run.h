@@ -15,6 +15,13 @@
 #define STEPS                                                                                                \
   30 /* every population streams through several blocks, row ends and (moving scene) re-solidings */
 
+/* the SIMD variants compared with the generic path; avx512s: the streaming stores of large lattices
+ * (step_bulk.h), forced on these small ones */
+#define MSC_BULK_VARIANTS 4
+static const int msc_bulk_variants[MSC_BULK_VARIANTS] = {MSC_LBM_KERNEL_SSE2, MSC_LBM_KERNEL_AVX2,
+                                                         MSC_LBM_KERNEL_AVX512, MSC_LBM_KERNEL_AVX512_STREAM};
+static const char *const msc_bulk_variant_names[MSC_BULK_VARIANTS] = {"sse2", "avx2", "avx512", "avx512s"};
+
 /* runs scene s (its protocol, at most STEPS steps) with one kernel variant; returns the checkpoint blob */
 static void *run_variant(const gpu_scene *s0, const double *pressure, int variant, size_t *size, int *bulk_on,
                          int *link_force) {
