@@ -4,7 +4,6 @@
  * data, so a checkpoint taken at a window boundary resumes bit-identically. */
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "protocol/run_ctx.h"
@@ -59,10 +58,11 @@ static long stage_max_steps(const msc_run_ctx *c, const msc_stage *st) {
   return st->max_steps > 0 ? st->max_steps : c->scene.numerics.max_steps_per_stage;
 }
 
-/* Advances the main loop by n steps: lattice steps (with DEM sub-steps and a solid-map update per step when
- * grains move) or DEM steps for a dry scene. Polls the caller for cancellation every few steps. */
 static int apply_volume_piece(msc_run_ctx *c, msc_error *err);
 
+/* Advances the main loop by n steps: lattice steps (with DEM sub-steps and a solid-map update per step when
+ * grains move) or DEM steps for a dry scene, and the pieces of a volume increment as they fall due. Polls
+ * the caller for cancellation every few steps. */
 static int advance(msc_run_ctx *c, long n, bool *cancelled, msc_error *err) {
   const long poll_every = 16;
   for (long done = 0; done < n;) {
