@@ -27,7 +27,10 @@ if(MENISCUS_WERROR)
   add_compile_options($<$<COMPILE_LANGUAGE:C>:-Werror>)
 endif()
 if(MENISCUS_SANITIZE)
-  add_compile_options($<$<COMPILE_LANGUAGE:C>:-fsanitize=address,undefined>
+  # -O1: AddressSanitizer's recommended level; at -O0 the server tests' jobs ran several times slower (the CI's
+  # sanitizer pass took 523 s of its ~30 min), while -O1 still keeps every access instrumented
+  add_compile_options($<$<COMPILE_LANGUAGE:C>:-O1>
+                      $<$<COMPILE_LANGUAGE:C>:-fsanitize=address,undefined>
                       $<$<COMPILE_LANGUAGE:C>:-fno-omit-frame-pointer>
                       $<$<COMPILE_LANGUAGE:C>:-fno-sanitize-recover=undefined>)
   add_link_options(-fsanitize=address,undefined)

@@ -159,7 +159,11 @@ def measure(spec_path, h5_path):
         drops = scene.get("water", {}).get("droplets", [])
         bnd = scene["domain"].get("boundary", "periodic")
         bnd = [bnd] * 3 if isinstance(bnd, str) else bnd
-        fits = len(drops) == 1 and 2 * drops[0]["radius"] < min(scene["domain"]["size"])
+        # a drop on the z = 0 wall needs room across the wall only: a cap of theta <= 90 deg is lower than
+        # its radius, so the box may be shorter than 2 R along z (the sessile scenes of bench/error_vs_time)
+        size = scene["domain"]["size"]
+        across = size[:2] if bnd[2] == "wall" else size
+        fits = len(drops) == 1 and 2 * drops[0]["radius"] < min(across)
         if phi is not None and fits and not scene.get("grains") and np.isfinite(phi).all():
             w = _width(spec, lat)
             sigma = scene["fluids"]["surface_tension"]
