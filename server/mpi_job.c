@@ -50,6 +50,10 @@ static void add_stage(msd_ctx *ctx, msd_job *job, json_t *o) {
   json_incref(o);
   pthread_mutex_lock(&job->mu);
   json_object_set_new(o, "after_records", json_integer(job->n_recs));
+  /* a resumed run (or a Slurm job's events read again) repeats the stage ends after its start: replace */
+  size_t n = json_array_size(job->stages);
+  while (n > 0 && json_integer_value(json_object_get(json_array_get(job->stages, n - 1), "index")) >= index)
+    json_array_remove(job->stages, --n);
   json_array_append_new(job->stages, o);
   msd_job_notify(job);
   pthread_mutex_unlock(&job->mu);
@@ -135,8 +139,10 @@ int msd_mpi_drain(int fd, char *buf, size_t cap, size_t *used, msd_ctx *ctx, msd
 }
 
 int msd_mpi_argv(int ranks, const char *tool, const char *spec, const char *result, const char *events,
-                 char *np, size_t np_len, char *extra, size_t extra_len, char **argv, int max_args) {
-  /* argv: mpirun -np N [MENISCUS_MPIRUN_ARGS] meniscus-mpi spec -o result --events events --quiet */
+                 const msd_mpi_ckpt *ck, char *np, size_t np_len, char *extra, size_t extra_len, char **argv,
+                 int max_args) {
+  /* argv: mpirun -np N [MENISCUS_MPIRUN_ARGS] meniscus-mpi spec -o result --events events --quiet
+   *       [--checkpoint MANIFEST --checkpoint-every S [--resume]] */
   const char *mpirun = getenv("MENISCUS_MPIRUN");
   if (!mpirun || !*mpirun) mpirun = "mpirun";
   extra[0] = '\0';
@@ -148,7 +154,7 @@ int msd_mpi_argv(int ranks, const char *tool, const char *spec, const char *resu
   argv[argc++] = "-np";
   argv[argc++] = np;
   char *save = NULL;
-  for (char *t = strtok_r(extra, " ", &save); t && argc < max_args - 10; t = strtok_r(NULL, " ", &save))
+  for (char *t = strtok_r(extra, " ", &save); t && argc < max_args - 16; t = strtok_r(NULL, " ", &save))
     argv[argc++] = t;
   argv[argc++] = (char *)tool;
   argv[argc++] = (char *)spec;
@@ -157,16 +163,91 @@ int msd_mpi_argv(int ranks, const char *tool, const char *spec, const char *resu
   argv[argc++] = "--events";
   argv[argc++] = (char *)events;
   argv[argc++] = "--quiet";
+  if (ck && ck->manifest) {
+    argv[argc++] = "--checkpoint";
+    argv[argc++] = (char *)ck->manifest;
+    argv[argc++] = "--checkpoint-every";
+    argv[argc++] = (char *)ck->every;
+    if (ck->resume) argv[argc++] = "--resume";
+  }
   argv[argc] = NULL;
   return argc;
 }
 
-int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *cb, msc_run_status *status,
-                char *msg, size_t msg_len) {
+void msd_mpi_checkpoint_path(const msd_job *job, char *out, size_t n) {
+  msd_job_path(job, "checkpoint.set", out, n);
+}
+
+void msd_mpi_checkpoint_every(const msd_ctx *ctx, char *out, size_t n) {
+  /* --checkpoint-every 0 means at the stop only; meniscus-mpi reads 0 as its default of 300 s */
+  snprintf(out, n, "%.9g", ctx->cfg.checkpoint_every_s > 0 ? ctx->cfg.checkpoint_every_s : 1e12);
+}
+
+/* The file that the manifest's line "rank K NAME" names (NAME in the manifest's folder); false without one */
+static bool member_file(const char *manifest, const char *text, int rank, char *out, size_t n) {
+  char want[32];
+  snprintf(want, sizeof want, "rank %d ", rank);
+  for (const char *line = text; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+    if (strncmp(line, want, strlen(want)) != 0) continue;
+    const char *name = line + strlen(want);
+    size_t len = strcspn(name, "\n");
+    const char *slash = strrchr(manifest, '/');
+    const int dir_len = slash ? (int)(slash - manifest) + 1 : 0;
+    return msd_fmt(out, n, "%.*s%.*s", dir_len, manifest, (int)len, name) && len > 0;
+  }
+  return false;
+}
+
+bool msd_mpi_checkpoint_usable(const char *manifest, int ranks, msc_error *why) {
+  char *text = NULL;
+  size_t len = 0;
+  if (msd_read_file(manifest, 1 << 20, &text, &len) != 0) {
+    msc_error_set(why, "", "cannot read %s: %s", manifest, strerror(errno));
+    return false;
+  }
+  int version = 0, set_ranks = 0;
+  const char *r = strstr(text, "\nranks ");
+  bool ok = sscanf(text, "meniscus-checkpoint-set %d", &version) == 1 && version == 1 && r &&
+            sscanf(r, "\nranks %d", &set_ranks) == 1;
+  if (!ok) {
+    msc_error_set(why, "", "%s is not a checkpoint set manifest of version 1", manifest);
+  } else if (set_ranks != ranks) {
+    msc_error_set(why, "", "the checkpoint set was written by %d ranks, the job runs on %d", set_ranks,
+                  ranks);
+    ok = false;
+  }
+  for (int k = 0; ok && k < ranks; k++) {
+    char file[MSD_PATH];
+    if (!member_file(manifest, text, k, file, sizeof file)) {
+      msc_error_set(why, "", "%s names no file for rank %d", manifest, k);
+      ok = false;
+    } else if (access(file, R_OK) != 0) {
+      msc_error_set(why, "", "rank %d's checkpoint %s: %s", k, file, strerror(errno));
+      ok = false;
+    } else if (!msc_run_checkpoint_usable(file, why)) {
+      ok = false;
+    }
+  }
+  free(text);
+  return ok;
+}
+
+void msd_mpi_checkpoint_remove(const char *manifest) {
+  char *text = NULL, file[MSD_PATH];
+  size_t len = 0;
+  if (msd_read_file(manifest, 1 << 20, &text, &len) == 0) {
+    for (int k = 0; member_file(manifest, text, k, file, sizeof file); k++) unlink(file);
+    free(text);
+  }
+  unlink(manifest);
+}
+
+int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, bool resume, const msc_run_callbacks *cb,
+                msc_run_status *status, char *msg, size_t msg_len) {
   /* with a Slurm partition configured the same command runs in a batch job (slurm_job.c); a job that an
    * earlier daemon gave to Slurm is followed there again */
   if (ctx->cfg.slurm_partition[0] || (job->resume && msd_slurm_has_job(job)))
-    return msd_slurm_run(ctx, job, ranks, cb, status, msg, msg_len);
+    return msd_slurm_run(ctx, job, ranks, resume, cb, status, msg, msg_len);
   *status = MSC_RUN_FAILED;
   msg[0] = '\0';
   char spec[MSD_PATH], result[MSD_PATH], events[MSD_PATH], log[MSD_PATH], pidfile[MSD_PATH], tool[MSD_PATH];
@@ -182,11 +263,16 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
     snprintf(msg, msg_len, "cannot create %s: %s", events, strerror(errno));
     return -1;
   }
-  char np[16], extra[1024];
+  char np[16], extra[1024], manifest[MSD_PATH], every[32];
+  msd_mpi_checkpoint_path(job, manifest, sizeof manifest);
+  msd_mpi_checkpoint_every(ctx, every, sizeof every);
+  const msd_mpi_ckpt ck = {.manifest = manifest, .every = every, .resume = resume};
   char *argv[MSD_MPI_MAX_ARGS];
-  msd_mpi_argv(ranks, tool, spec, result, events, np, sizeof np, extra, sizeof extra, argv, MSD_MPI_MAX_ARGS);
+  msd_mpi_argv(ranks, tool, spec, result, events, &ck, np, sizeof np, extra, sizeof extra, argv,
+               MSD_MPI_MAX_ARGS);
   const char *env_args = getenv("MENISCUS_MPIRUN_ARGS");
-  msd_job_log(ctx, job, "starting %s -np %d %s (%s)", argv[0], ranks, tool, env_args ? env_args : "");
+  msd_job_log(ctx, job, "starting %s -np %d %s (%s)%s", argv[0], ranks, tool, env_args ? env_args : "",
+              resume ? ", resuming from its checkpoint set" : "");
   pid_t pid = fork();
   if (pid < 0) {
     close(efd);
@@ -221,10 +307,24 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
   char buf[1 << 16];
   size_t used = 0;
   int ended = 0, wstatus = 0;
-  bool signalled = false;
+  bool signalled = false, stop_asked = false;
+  double stop_at = 0;
+  /* the daemon's stop: the ranks checkpoint at the end of their window, which must come before the daemon's
+   * own deadline (--shutdown-timeout); past it, SIGTERM, and the job resumes from its previous set */
+  const double stop_wait_s = fmax(ctx->cfg.shutdown_timeout_s - 2.0, 0.5);
   for (;;) {
     ended |= msd_mpi_drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
-    if (!signalled && (atomic_load(&job->cancel_now) || atomic_load(&ctx->stopping))) {
+    const bool cancel = atomic_load(&job->cancel_now);
+    if (!signalled && !stop_asked && !cancel && atomic_load(&ctx->stopping)) {
+      /* SIGUSR1: checkpoint and stop (exit 4); mpirun forwards it to the ranks and, unlike SIGTERM, does not
+       * kill them a second later */
+      kill(pid, SIGUSR1);
+      stop_asked = true;
+      stop_at = msd_mono();
+      msd_job_log(ctx, job, "daemon stopping: asked the ranks for a checkpoint (SIGUSR1 to mpirun)");
+    }
+    if (!signalled && (cancel || (stop_asked && msd_mono() - stop_at > stop_wait_s))) {
+      if (!cancel) msd_job_log(ctx, job, "no checkpoint within %.0f s: SIGTERM to mpirun", stop_wait_s);
       kill(pid, SIGTERM);
       signalled = true;
     }
@@ -238,7 +338,7 @@ int msd_mpi_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *
   close(efd);
   unlink(pidfile);
   if (!ended) {
-    *status = signalled ? MSC_RUN_CANCELLED : MSC_RUN_FAILED;
+    *status = signalled || stop_asked ? MSC_RUN_CANCELLED : MSC_RUN_FAILED;
     if (WIFEXITED(wstatus))
       snprintf(msg, msg_len, "mpirun ended with code %d before the run reported its end (see mpi.log)",
                WEXITSTATUS(wstatus));

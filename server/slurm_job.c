@@ -223,13 +223,14 @@ static void sh_quote(msd_buf *b, const char *s) {
 
 /* slurm.sh: the mpirun command of a local MPI job, run by Slurm in the job folder dir (absolute: the batch
  * job does not start in the daemon's working directory) */
-static int write_script(const msd_job *job, const char *dir, int ranks, const char *path, char *msg,
-                        size_t msg_len) {
-  char spec[MSD_PATH], result[MSD_PATH], events[MSD_PATH], tool[MSD_PATH], abs_tool[PATH_MAX], np[16],
-      extra[1024];
+static int write_script(const msd_ctx *ctx, const msd_job *job, const char *dir, int ranks, bool resume,
+                        const char *path, char *msg, size_t msg_len) {
+  char spec[MSD_PATH], result[MSD_PATH], events[MSD_PATH], manifest[MSD_PATH], every[32], tool[MSD_PATH],
+      abs_tool[PATH_MAX], np[16], extra[1024];
   if (!msd_fmt(spec, sizeof spec, "%s/spec.json", dir) ||
       !msd_fmt(result, sizeof result, "%s/result.h5", dir) ||
-      !msd_fmt(events, sizeof events, "%s/events.ndjson", dir)) {
+      !msd_fmt(events, sizeof events, "%s/events.ndjson", dir) ||
+      !msd_fmt(manifest, sizeof manifest, "%s/checkpoint.set", dir)) {
     snprintf(msg, msg_len, "job folder path too long");
     return -1;
   }
@@ -237,8 +238,11 @@ static int write_script(const msd_job *job, const char *dir, int ranks, const ch
   /* a relative MENISCUS_MPI_TOOL means the daemon's working directory; a bare name stays a PATH lookup */
   if (strchr(tool, '/') && tool[0] != '/' && realpath(tool, abs_tool) && strlen(abs_tool) < sizeof tool)
     msd_strlcpy(tool, abs_tool, sizeof tool);
+  /* checkpoints as for a local job: a job submitted again after Slurm lost it resumes from its set */
+  msd_mpi_checkpoint_every(ctx, every, sizeof every);
+  const msd_mpi_ckpt ck = {.manifest = manifest, .every = every, .resume = resume};
   char *argv[MSD_MPI_MAX_ARGS];
-  int argc = msd_mpi_argv(ranks, tool, spec, result, events, np, sizeof np, extra, sizeof extra, argv,
+  int argc = msd_mpi_argv(ranks, tool, spec, result, events, &ck, np, sizeof np, extra, sizeof extra, argv,
                           MSD_MPI_MAX_ARGS);
   msd_buf b = {0};
   msd_buf_printf(&b,
@@ -266,7 +270,8 @@ static int write_script(const msd_job *job, const char *dir, int ranks, const ch
 }
 
 /* sbatch slurm.sh; the Slurm job id into jobid and slurm.jobid */
-static int submit(msd_ctx *ctx, msd_job *job, int ranks, char *jobid, size_t n, char *msg, size_t msg_len) {
+static int submit(msd_ctx *ctx, msd_job *job, int ranks, bool resume, char *jobid, size_t n, char *msg,
+                  size_t msg_len) {
   char dir[PATH_MAX], script[MSD_PATH], log[MSD_PATH], idfile[MSD_PATH], cmd[MSD_PATH];
   msd_job_path(job, "slurm.jobid", idfile, sizeof idfile);
   if (!ctx->cfg.slurm_partition[0]) {
@@ -281,7 +286,7 @@ static int submit(msd_ctx *ctx, msd_job *job, int ranks, char *jobid, size_t n, 
     snprintf(msg, msg_len, "job folder path too long");
     return -1;
   }
-  if (write_script(job, dir, ranks, script, msg, msg_len) != 0) return -1;
+  if (write_script(ctx, job, dir, ranks, resume, script, msg, msg_len) != 0) return -1;
   char partition[160], name[64], ntasks[32], chdir_arg[MSD_PATH + 16], output[MSD_PATH + 16], extra[1024];
   snprintf(partition, sizeof partition, "--partition=%s", ctx->cfg.slurm_partition);
   snprintf(name, sizeof name, "--job-name=meniscus-%s", job->id);
@@ -351,15 +356,17 @@ static void show_device(msd_job *job, const char *jobid) {
   pthread_mutex_unlock(&job->mu);
 }
 
-int msd_slurm_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks *cb, msc_run_status *status,
-                  char *msg, size_t msg_len) {
+int msd_slurm_run(msd_ctx *ctx, msd_job *job, int ranks, bool resume, const msc_run_callbacks *cb,
+                  msc_run_status *status, char *msg, size_t msg_len) {
   *status = MSC_RUN_FAILED;
   msg[0] = '\0';
-  char events[MSD_PATH], idfile[MSD_PATH], jobid[64] = "", state[64] = "", err[1024];
+  char events[MSD_PATH], idfile[MSD_PATH], stopped[MSD_PATH], jobid[64] = "", state[64] = "", err[1024];
   msd_job_path(job, "events.ndjson", events, sizeof events);
   msd_job_path(job, "slurm.jobid", idfile, sizeof idfile);
-  /* a job queued to resume may still be in Slurm (daemon restart): follow it rather than submit again */
-  if (job->resume) {
+  msd_job_path(job, "slurm.stopped", stopped, sizeof stopped);
+  /* a job queued to resume may still be in Slurm (daemon restart): follow it rather than submit again; one
+   * whose run stopped with a checkpoint (slurm.stopped) is submitted again, not found again by its name */
+  if (job->resume && access(stopped, F_OK) != 0) {
     read_jobid(job, jobid, sizeof jobid);
     if (!jobid[0]) find_by_name(ctx, job, jobid, sizeof jobid);
   } else {
@@ -372,15 +379,16 @@ int msd_slurm_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks
                 ph == SLURM_QUERY_FAILED ? err
                 : ph == SLURM_UNKNOWN    ? "no longer known to Slurm"
                                          : state);
-    /* replayed from its start: the worker cleared the series and stages (no checkpoint to resume) */
+    /* read again from its start: its records and stage ends replace the job's from their first on */
     efd = open(events, O_RDONLY | O_CREAT | O_CLOEXEC, 0644);
   } else {
     unlink(events);
     efd = open(events, O_RDONLY | O_CREAT | O_CLOEXEC, 0644);
-    if (efd >= 0 && submit(ctx, job, ranks, jobid, sizeof jobid, msg, msg_len) != 0) {
+    if (efd >= 0 && submit(ctx, job, ranks, resume, jobid, sizeof jobid, msg, msg_len) != 0) {
       close(efd);
       return -1;
     }
+    if (efd >= 0) unlink(stopped); /* submitted: the new slurm.jobid is followed from now on */
   }
   if (efd < 0) {
     snprintf(msg, msg_len, "cannot open %s: %s", events, strerror(errno));
@@ -435,6 +443,16 @@ int msd_slurm_run(msd_ctx *ctx, msd_job *job, int ranks, const msc_run_callbacks
   }
   ended |= msd_mpi_drain(efd, buf, sizeof buf, &used, ctx, job, cb, status, msg, msg_len);
   close(efd);
+  if (ended && *status == MSC_RUN_SUSPENDED && !atomic_load(&job->cancel_now)) {
+    /* the ranks checkpointed and stopped (SIGUSR1 from Slurm or a person): the job is queued to resume, and
+     * the next run submits it again with --resume instead of following this finished Slurm job */
+    char line[80];
+    snprintf(line, sizeof line, "%s\n", jobid);
+    if (msd_write_atomic(stopped, line, strlen(line)) != 0)
+      msd_job_log(ctx, job, "cannot write %s: %s", stopped, strerror(errno));
+    unlink(idfile);
+    msd_job_log(ctx, job, "Slurm job %s stopped with a checkpoint; it is submitted again to resume", jobid);
+  }
   if (!ended) {
     if (scancelled || !strcmp(state, "CANCELLED")) {
       *status = MSC_RUN_CANCELLED;

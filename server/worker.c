@@ -14,7 +14,8 @@
 #include "meniscus/backend.h"
 #include "meniscus/run.h"
 #include "meniscus/scene.h"
-#include "mpi_job.h" /* added (mpi, issue 10) */
+#include "mpi_job.h"   /* added (mpi, issue 10) */
+#include "slurm_job.h" /* msd_slurm_has_job */
 #include "util.h"
 
 #define MSD_GRAIN_ARRAYS_MAX 64 /* per-grain vectors are streamed for at most this many grains */
@@ -244,6 +245,8 @@ static void run_job(msd_worker *w, msd_job *job) {
   }
   msd_job_path(job, "result.h5", result, sizeof result);
   msd_job_path(job, "checkpoint.h5", ckpt, sizeof ckpt);
+  const int ranks = scene.ranks;
+  if (ranks > 1) msd_mpi_checkpoint_path(job, ckpt, sizeof ckpt); /* the manifest of the set over ranks */
   struct stat st;
   bool have_ckpt = stat(ckpt, &st) == 0 && S_ISREG(st.st_mode);
   bool resume = job->resume && have_ckpt;
@@ -251,19 +254,26 @@ static void run_job(msd_worker *w, msd_job *job) {
   if (resume) { /* a checkpoint of an older daemon, or a damaged one: start over rather than fail the job */
     msc_error why;
     msc_error_clear(&why);
-    if (!msc_run_checkpoint_usable(ckpt, &why)) {
+    if (ranks > 1 ? !msd_mpi_checkpoint_usable(ckpt, ranks, &why) : !msc_run_checkpoint_usable(ckpt, &why)) {
       snprintf(unusable, sizeof unusable, "; the checkpoint cannot be resumed (%s), from the start",
                why.message);
       resume = false;
     }
   }
-  if (!resume) {
-    unlink(ckpt); /* a stale checkpoint of an earlier attempt must not be resumed later */
+  /* a Slurm job of an earlier daemon may still run (and write its checkpoint set): it is followed again, and
+   * the records and stage ends of its events file replace the job's from their first on */
+  const bool slurm_follow = ranks > 1 && job->resume && msd_slurm_has_job(job);
+  if (!resume && !slurm_follow) {
+    /* a stale checkpoint of an earlier attempt must not be resumed later */
+    if (ranks > 1)
+      msd_mpi_checkpoint_remove(ckpt);
+    else
+      unlink(ckpt);
     pthread_mutex_lock(&job->mu);
     json_array_clear(job->stages);
     pthread_mutex_unlock(&job->mu);
   }
-  if (msd_store_open_series(ctx, job, !resume) != 0) {
+  if (msd_store_open_series(ctx, job, !resume && !slurm_follow) != 0) {
     fail(ctx, job, w, "io", "cannot open series.ndjson", "", -1, 0);
     msc_scene_free(&scene);
     return;
@@ -304,14 +314,17 @@ static void run_job(msd_worker *w, msd_job *job) {
   msc_error err;
   msc_error_clear(&err);
   int rc;
-  const int ranks = scene.ranks;
   if (ranks > 1) { /* added (mpi, issue 10): an MPI job of its own processes (mpi_job.c) */
     msc_scene_free(&scene);
-    rc = msd_mpi_run(ctx, job, ranks, &opt.cb, &status, err.message, sizeof err.message);
-    /* stopped by the daemon: queued again, from the start (no multi-rank checkpoints yet) */
+    rc = msd_mpi_run(ctx, job, ranks, resume, &opt.cb, &status, err.message, sizeof err.message);
+    /* stopped by the daemon without its checkpoint (SIGTERM after the wait for SIGUSR1's): queued again, to
+     * resume from its last complete set, or from the start without one */
     if (rc == 0 && status == MSC_RUN_CANCELLED && !atomic_load(&job->cancel_now) &&
         atomic_load(&ctx->stopping))
       status = MSC_RUN_SUSPENDED;
+    /* cancelled: with --checkpoint the ranks read the first SIGTERM as checkpoint-and-stop (as `meniscus
+     * run` does); the job is cancelled all the same, its set kept with its data */
+    if (rc == 0 && status == MSC_RUN_SUSPENDED && atomic_load(&job->cancel_now)) status = MSC_RUN_CANCELLED;
   } else {
     rc = msc_run_execute(&scene, &opt, &status, &err);
     msc_scene_free(&scene);

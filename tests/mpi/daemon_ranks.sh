@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # meniscusd runs a spec with "ranks": 2 as an MPI job (server/mpi_job.c, docs/scale-out.md section 8):
 # the job succeeds, its records reach the job object and the series endpoint, its results file is the one a
-# direct `mpiexec -n 2 meniscus-mpi` run writes (bit for bit), and a cancelled 2-rank job ends cancelled with
-# its mpirun gone. Exit 77 without meniscus-mpi.
+# direct `mpiexec -n 2 meniscus-mpi` run writes (bit for bit); a long 2-rank job checkpointed by a daemon stop
+# whose set lost a rank's file starts over with the reason in its log, and, cancelled, ends cancelled with its
+# mpirun gone. Exit 77 without meniscus-mpi.
 source "$MSC_SOURCE_DIR/tests/server/lib.sh"
 MPI_TOOL=$MSC_BUILD_DIR/meniscus-mpi
 [ -x "$MPI_TOOL" ] || { echo "SKIP: no meniscus-mpi"; exit 77; }
@@ -43,6 +44,19 @@ submit "$WORK/long.json"
 expect_code 201 "submit a long 2-rank job"
 JL=$JOB
 wait_records "$JL" 2 120 || true
+# a daemon stop checkpoints it (SIGUSR1 to mpirun); with a rank's file of the set gone, the next daemon starts
+# it over from step 0 and its log says why (as for a local job with an unusable checkpoint)
+stop_daemon TERM
+MAN=$WORK/data/jobs/$JL/checkpoint.set
+R1=$(awk '$1 == "rank" && $2 == 1 {print $3}' "$MAN" 2>/dev/null)
+check "$([ -n "$R1" ] && [ -f "$WORK/data/jobs/$JL/$R1" ] && echo ok)" "the stop left a 2-rank checkpoint set"
+rm -f "$WORK/data/jobs/$JL/$R1"
+start_daemon d --data-dir "$WORK/data" --cpu-workers 1 --checkpoint-every 0
+wait_records "$JL" 2 120 || true
+check "$(grep -q "the checkpoint cannot be resumed (rank 1's checkpoint .*), from the start" "$WORK/data/jobs/$JL/job.log" && echo ok)" \
+  "a set without rank 1's file: started over, and the job log says why"
+check "$(! grep -q "restored from" "$WORK/data/jobs/$JL/job.log" && echo ok)" "no rank restored the incomplete set"
+check "$([ ! -e "$MAN" ] && echo ok)" "the incomplete set was removed"
 req POST "/v1/jobs/$JL/cancel"
 check "$(case "$CODE" in 200 | 202) echo ok ;; esac)" "cancel accepted ($CODE)"
 wait_state "$JL" cancelled 60 || true

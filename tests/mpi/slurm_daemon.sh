@@ -5,8 +5,9 @@
 # no munged and nothing outside the work dir. Checked: the job succeeds in Slurm with the records and the
 # results file of the mpirun path; one that ends while the daemon is down is found succeeded by the next
 # daemon; a long job is RUNNING in squeue with progress in the API, counts against --quota-jobs, is found
-# again after a daemon stop (SIGTERM) and a daemon kill (SIGKILL) without a second submission, and its cancel
-# goes through scancel; a job still PENDING in Slurm is cancelled too; a job that Slurm forgot while the
+# again after a daemon stop (SIGTERM) and a daemon kill (SIGKILL) without a second submission, is submitted
+# again with --resume after Slurm's SIGUSR1 made its ranks checkpoint and stop, and its cancel goes through
+# scancel; a job still PENDING in Slurm is cancelled too; a job that Slurm forgot while the
 # daemon was down (and whose run never reported its end) ends failed with the reason. Slurm is torn down on
 # any exit, and the test stops itself after 200 s (MSC_SLURM_TEST_LIMIT_S), before CTest's timeout. Exit 77
 # only without the Slurm packages or root (the private slurmd runs as root).
@@ -207,6 +208,31 @@ for how in TERM KILL; do
   check "$(is "$(jget '[r["seq"] for r in J["records"]] == list(range(len(J["records"]))) and len(J["records"]) >= '"$((R0 + 1))")" True)" \
     "series gap- and duplicate-free after SIG$how (>= $((R0 + 1)) records)"
 done
+# SIGUSR1 from Slurm to the batch shell (which is mpirun: slurm.sh execs it): the ranks write a checkpoint set
+# and stop; the daemon submits the job again with --resume and the new Slurm job restores the set
+timeout 10 scancel --signal=USR1 --batch "$SIDL" || true
+SIDR=""
+for _ in $(seq 1 300); do
+  SIDR=$(cat "$WORK/data/jobs/$JL/slurm.jobid" 2>/dev/null || true)
+  [ -n "$SIDR" ] && [ "$SIDR" != "$SIDL" ] && break
+  sleep 0.1
+done
+check "$([ -n "$SIDR" ] && [ "$SIDR" != "$SIDL" ] && echo ok)" \
+  "stopped with a checkpoint in Slurm: submitted again (Slurm job $SIDL, then '$SIDR')"
+check "$(grep -q "Slurm job $SIDL stopped with a checkpoint" "$WORK/data/jobs/$JL/job.log" && echo ok)" \
+  "the job log says Slurm job $SIDL stopped with a checkpoint"
+wait_lines "$WORK/data/jobs/$JL/job.log" "restored from" 1 60 || true
+req GET "/v1/jobs/$JL"
+R1=$(jget 'J["records"]')
+wait_records "$JL" $((R1 + 1)) 120 || true
+FROM=$(sed -n 's/.*restored from .*checkpoint\.set\.g[0-9]* at step \([0-9]*\) .*/\1/p' "$WORK/data/jobs/$JL/job.log" | tail -1)
+STOP=$(sed -n 's/.*checkpointed and stopped at step \([0-9]*\);.*/\1/p' "$WORK/data/jobs/$JL/job.log" | tail -1)
+check "$([ "${FROM:-0}" -gt 0 ] && [ "${FROM:-0}" = "${STOP:-x}" ] && echo ok)" \
+  "Slurm job $SIDR resumed the set at step ${FROM:-none} > 0 (stopped at ${STOP:-none})"
+req GET "/v1/jobs/$JL/series"
+check "$(is "$(jget '[r["seq"] for r in J["records"]] == list(range(len(J["records"]))) and len(J["records"]) >= '"$((R1 + 1))")" True)" \
+  "series gap- and duplicate-free after the resubmission (>= $((R1 + 1)) records)"
+[ -n "$SIDR" ] && SIDL=$SIDR
 req POST "/v1/jobs/$JL/cancel"
 check "$(case "$CODE" in 200 | 202) echo ok ;; esac)" "cancel accepted ($CODE)"
 wait_state "$JL" cancelled 60 || true
