@@ -95,31 +95,24 @@ int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err) {
   return msc_cu_sphere_forces(b, out, err);
 }
 
-/* sums over fluid cells for the volume operator and the body-force reference */
-__global__ void __launch_bounds__(MSC_CU_RED_THREADS)
-    sum_kernel(msc_cu_view v, int what, double fw, double *partial) {
+/* sum of phi and count of the fluid cells, for the body-force reference (the volume operator's band sum is
+ * masked: volume.cu) */
+__global__ void __launch_bounds__(MSC_CU_RED_THREADS) sum_kernel(msc_cu_view v, double *partial) {
   double val[2] = {0, 0};
   for (size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < v.n;
        c += (size_t)gridDim.x * blockDim.x) {
     if (v.kind && v.kind[c] == MSC_CELL_SOLID) continue;
     int x, y, z;
     cu_cell_xyz(v, c, &x, &y, &z);
-    const double ph = v.phi[cu_pad(v, x, y, z)];
-    if (what == MSC_CU_SUM_PHI) {
-      val[0] += ph;
-    } else {
-      const double p = fmin(fmax(ph, 0.0), 1.0);
-      val[0] += fw * p * (1 - p);
-    }
+    val[0] += v.phi[cu_pad(v, x, y, z)];
     val[1] += 1;
   }
   cu_block_reduce<2>(val, 0u, partial);
 }
 
-int msc_cu_sum(msc_cu *b, int what, double *sum, double *cells, msc_error *err) {
+int msc_cu_sum_phi(msc_cu *b, double *sum, double *cells, msc_error *err) {
   const msc_cu_view v = msc_cu_make_view(b);
-  sum_kernel<<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, what, 4.0 / b->lat.width_lat,
-                                                                      b->partial);
+  sum_kernel<<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
   double r[2];
   if (msc_cu_finish(b, 2, 0u, r, err)) return -1;
   *sum = r[0];

@@ -152,9 +152,8 @@ int msc_cu_change_volume(msc_cu *b, double dvolume, double *applied, msc_error *
 int msc_cu_canonical(msc_cu *b, msc_error *err);
 int msc_cu_enter_inplace(msc_cu *b, msc_error *err);
 int msc_cu_sweep_inplace(msc_cu *b, msc_error *err);
-/* sums over fluid cells of a per-cell quantity, reduced on the device (reduce.cu) */
-enum { MSC_CU_SUM_PHI = 0, MSC_CU_SUM_BAND = 1 };
-int msc_cu_sum(msc_cu *b, int what, double *sum, double *cells, msc_error *err);
+/* sum of phi and count of the fluid cells, reduced on the device (reduce.cu) */
+int msc_cu_sum_phi(msc_cu *b, double *sum, double *cells, msc_error *err);
 /* a small deterministic block reduction: partial[blk * nv + v] -> out[v] (reduce.cu) */
 #define MSC_CU_RED_BLOCKS 1024
 #define MSC_CU_RED_THREADS 256

@@ -1,6 +1,8 @@
 /* DEM core: creation from a scene, cell list + Verlet list, contact forces, velocity Verlet, walls and servo,
  * stresses, energies and the state blob. */
+#include <limits.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -62,6 +64,12 @@ void msc_dem_destroy(msc_dem *d) {
   free(d->pair_start);
   free(d->pair_start_old);
   free(d->pair_count);
+  free(d->owner);
+  free(d->mine);
+  free(d->sync_send);
+  free(d->sync_recv);
+  free(d->sync_counts);
+  free(d->sync_displs);
   free(d);
 }
 
@@ -411,14 +419,41 @@ static void wall_force(msc_dem *d, int i, int wi_, double dt) {
   c->energy = o.energy;
 }
 
-static void compute_forces(msc_dem *d, double dt) {
+/* The wall totals (force of the grains, summed stiffness and damping, smallest gap), in grain order. */
+static void wall_sums(msc_dem *d) {
+  const int n = d->n, nw = d->n_walls;
+  for (int w = 0; w < nw; w++) {
+    msc_dem_wall *wl = &d->walls[w];
+    wl->force[0] = wl->force[1] = wl->force[2] = 0.0;
+    wl->stiffness = 0.0;
+    wl->damping = 0.0;
+    wl->gap_min = INFINITY;
+    for (int i = 0; i < n; i++) {
+      const msc_dem_wall_contact *c = &d->wc[(size_t)i * nw + w];
+      if (c->s - d->r[i] < wl->gap_min) wl->gap_min = c->s - d->r[i];
+      if (!c->in_contact) continue;
+      for (int a = 0; a < 3; a++) wl->force[a] -= c->f[a];
+      wl->stiffness += c->kn;
+      wl->damping += c->cn;
+    }
+  }
+}
+
+/* Contact forces and torques. sel NULL: every pair and grain, and the wall totals. sel set (grains over
+ * ranks): only the pairs with a selected grain and the wall contacts of selected grains; each selected grain
+ * gets its contributions in the same order as without sel, so its force is bit-identical; the wall totals
+ * wait for the gathered wall contacts (sync_state). */
+static void compute_forces_sel(msc_dem *d, double dt, const unsigned char *sel) {
   int n = d->n, np = d->n_pairs, nw = d->n_walls;
   memset(d->f, 0, (size_t)n * 3 * sizeof *d->f);
   memset(d->t, 0, (size_t)n * 3 * sizeof *d->t);
 #pragma omp parallel for schedule(static) if (np > 2000)
-  for (int k = 0; k < np; k++) pair_force(d, &d->pairs[k], dt);
+  for (int k = 0; k < np; k++)
+    if (!sel || sel[d->pairs[k].i] || sel[d->pairs[k].j]) pair_force(d, &d->pairs[k], dt);
   for (int k = 0; k < np; k++) { /* serial: the sum order is fixed, results do not depend on threads */
     const msc_dem_pair *c = &d->pairs[k];
+    if (sel && !sel[c->i] && !sel[c->j]) continue;
+    d->pairs_computed++;
     if (!c->in_contact) continue;
     double *fi = d->f + 3 * c->i, *fj = d->f + 3 * c->j, *ti = d->t + 3 * c->i, *tj = d->t + 3 * c->j;
     for (int a = 0; a < 3; a++) {
@@ -432,6 +467,7 @@ static void compute_forces(msc_dem *d, double dt) {
 #pragma omp parallel for schedule(static) if (n > 1000)
     for (int i = 0; i < n; i++)
       for (int w = 0; w < nw; w++) {
+        if (sel && !sel[i]) continue;
         wall_force(d, i, w, dt);
         const msc_dem_wall_contact *c = &d->wc[(size_t)i * nw + w];
         if (!c->in_contact) continue;
@@ -440,22 +476,12 @@ static void compute_forces(msc_dem *d, double dt) {
           d->t[3 * i + a] += c->t[a];
         }
       }
-    for (int w = 0; w < nw; w++) {
-      msc_dem_wall *wl = &d->walls[w];
-      wl->force[0] = wl->force[1] = wl->force[2] = 0.0;
-      wl->stiffness = 0.0;
-      wl->damping = 0.0;
-      wl->gap_min = INFINITY;
-      for (int i = 0; i < n; i++) {
-        const msc_dem_wall_contact *c = &d->wc[(size_t)i * nw + w];
-        if (c->s - d->r[i] < wl->gap_min) wl->gap_min = c->s - d->r[i];
-        if (!c->in_contact) continue;
-        for (int a = 0; a < 3; a++) wl->force[a] -= c->f[a];
-        wl->stiffness += c->kn;
-        wl->damping += c->cn;
-      }
-    }
+    if (!sel) wall_sums(d);
   }
+}
+
+static void compute_forces(msc_dem *d, double dt) {
+  compute_forces_sel(d, dt, NULL);
 }
 
 void msc_dem__refresh_forces(msc_dem *d) {
@@ -914,14 +940,164 @@ int msc_dem_wall_state(const msc_dem *d, int wall, double normal[3], double *off
   return 0;
 }
 
+/* ---- grains over ranks (msc_dem_set_ranks) ---- */
+
+static void update_owners(msc_dem *d) {
+  for (int i = 0; i < d->n; i++) {
+    d->owner[i] = d->ranks.owner(d->ranks.user, d->x + 3 * i);
+    d->mine[i] = d->owner[i] == d->ranks.rank;
+  }
+}
+
+static int grow(double **buf, size_t *cap, size_t bytes, msc_error *err) {
+  if (bytes <= *cap) return 0;
+  size_t c = bytes + bytes / 4 + 64;
+  double *p = realloc(*buf, c);
+  if (!p) return msc_error_set(err, "", "DEM: out of memory (%zu bytes to gather the grains)", bytes);
+  *buf = p;
+  *cap = c;
+  return 0;
+}
+
+/* Bytes rank r's part holds: grain_bytes per grain it owns, plus (pairs true) its grains' pair segments. */
+static size_t part_bytes(const msc_dem *d, int r, size_t grain_bytes, bool pairs) {
+  size_t b = 0;
+  for (int i = 0; i < d->n; i++)
+    if (d->owner[i] == r) {
+      b += grain_bytes;
+      if (pairs) b += (size_t)(d->pair_start[i + 1] - d->pair_start[i]) * sizeof(msc_dem_pair);
+    }
+  return b;
+}
+
+/* Gathers every rank's part (sync_send, n bytes) into sync_recv; the layout of each part is known to all. */
+static int gather_parts(msc_dem *d, size_t grain_bytes, bool pairs, size_t n, msc_error *err) {
+  size_t total = 0;
+  for (int r = 0; r < d->ranks.size; r++) {
+    const size_t b = part_bytes(d, r, grain_bytes, pairs);
+    if (b > (size_t)INT_MAX || total > (size_t)INT_MAX - b)
+      return msc_error_set(err, "", "DEM: %zu bytes of grain state exceed one gather", total + b);
+    d->sync_counts[r] = (int)b;
+    d->sync_displs[r] = (int)total;
+    total += b;
+  }
+  if (grow(&d->sync_recv, &d->cap_recv, total, err)) return -1;
+  return d->ranks.allgatherv(d->ranks.user, d->sync_send, (int)n, d->sync_recv, d->sync_counts,
+                             d->sync_displs, err);
+}
+
+/* After the drift: the owners' positions and half-step velocities (x, v, w) of their grains. */
+static int sync_motion(msc_dem *d, msc_error *err) {
+  const size_t gb = 9 * sizeof(double);
+  if (grow(&d->sync_send, &d->cap_send, part_bytes(d, d->ranks.rank, gb, false), err)) return -1;
+  unsigned char *p = (unsigned char *)d->sync_send;
+  for (int i = 0; i < d->n; i++)
+    if (d->mine[i]) {
+      memcpy(p, d->x + 3 * i, 3 * sizeof(double));
+      memcpy(p + 24, d->v + 3 * i, 3 * sizeof(double));
+      memcpy(p + 48, d->w + 3 * i, 3 * sizeof(double));
+      p += gb;
+    }
+  if (gather_parts(d, gb, false, (size_t)(p - (unsigned char *)d->sync_send), err)) return -1;
+  for (int r = 0; r < d->ranks.size; r++) {
+    if (r == d->ranks.rank) continue;
+    const unsigned char *q = (const unsigned char *)d->sync_recv + d->sync_displs[r];
+    for (int i = 0; i < d->n; i++)
+      if (d->owner[i] == r) {
+        memcpy(d->x + 3 * i, q, 3 * sizeof(double));
+        memcpy(d->v + 3 * i, q + 24, 3 * sizeof(double));
+        memcpy(d->w + 3 * i, q + 48, 3 * sizeof(double));
+        q += gb;
+      }
+  }
+  return 0;
+}
+
+/* After the second kick: velocities, forces, torques and wall contacts of the owners' grains, and the pairs
+ * whose first grain they own (every pair has one such owner, who evaluated it). */
+static int sync_state(msc_dem *d, msc_error *err) {
+  const size_t nw = (size_t)d->n_walls, wcb = nw * sizeof(msc_dem_wall_contact);
+  const size_t gb = 12 * sizeof(double) + wcb;
+  if (grow(&d->sync_send, &d->cap_send, part_bytes(d, d->ranks.rank, gb, true), err)) return -1;
+  unsigned char *p = (unsigned char *)d->sync_send;
+  for (int i = 0; i < d->n; i++)
+    if (d->mine[i]) {
+      memcpy(p, d->v + 3 * i, 3 * sizeof(double));
+      memcpy(p + 24, d->w + 3 * i, 3 * sizeof(double));
+      memcpy(p + 48, d->f + 3 * i, 3 * sizeof(double));
+      memcpy(p + 72, d->t + 3 * i, 3 * sizeof(double));
+      if (wcb) memcpy(p + 96, d->wc + (size_t)i * nw, wcb);
+      p += gb;
+    }
+  for (int i = 0; i < d->n; i++)
+    if (d->mine[i]) {
+      const size_t b = (size_t)(d->pair_start[i + 1] - d->pair_start[i]) * sizeof(msc_dem_pair);
+      if (b) memcpy(p, d->pairs + d->pair_start[i], b);
+      p += b;
+    }
+  if (gather_parts(d, gb, true, (size_t)(p - (unsigned char *)d->sync_send), err)) return -1;
+  for (int r = 0; r < d->ranks.size; r++) {
+    if (r == d->ranks.rank) continue;
+    const unsigned char *q = (const unsigned char *)d->sync_recv + d->sync_displs[r];
+    for (int i = 0; i < d->n; i++)
+      if (d->owner[i] == r) {
+        memcpy(d->v + 3 * i, q, 3 * sizeof(double));
+        memcpy(d->w + 3 * i, q + 24, 3 * sizeof(double));
+        memcpy(d->f + 3 * i, q + 48, 3 * sizeof(double));
+        memcpy(d->t + 3 * i, q + 72, 3 * sizeof(double));
+        if (wcb) memcpy(d->wc + (size_t)i * nw, q + 96, wcb);
+        q += gb;
+      }
+    for (int i = 0; i < d->n; i++)
+      if (d->owner[i] == r) {
+        const size_t b = (size_t)(d->pair_start[i + 1] - d->pair_start[i]) * sizeof(msc_dem_pair);
+        if (b) memcpy(d->pairs + d->pair_start[i], q, b);
+        q += b;
+      }
+  }
+  return 0;
+}
+
+int msc_dem_set_ranks(msc_dem *d, const msc_dem_ranks *ranks, msc_error *err) {
+  if (!ranks || ranks->size < 1 || ranks->rank < 0 || ranks->rank >= ranks->size || !ranks->owner ||
+      !ranks->allgatherv)
+    return msc_error_set(err, "", "DEM: incomplete description of the ranks");
+  const size_t n1 = (size_t)(d->n > 0 ? d->n : 1), p = (size_t)ranks->size;
+  free(d->owner);
+  free(d->mine);
+  free(d->sync_counts);
+  free(d->sync_displs);
+  d->owner = malloc(n1 * sizeof *d->owner);
+  d->mine = malloc(n1);
+  d->sync_counts = malloc(p * sizeof(int));
+  d->sync_displs = malloc(p * sizeof(int));
+  if (!d->owner || !d->mine || !d->sync_counts || !d->sync_displs)
+    return msc_error_set(err, "", "DEM: out of memory (grain owners)");
+  d->ranks = *ranks;
+  d->has_ranks = 1;
+  update_owners(d);
+  return 0;
+}
+
+const int *msc_dem_owners(const msc_dem *d) {
+  return d->has_ranks ? d->owner : NULL;
+}
+long msc_dem_integrated(const msc_dem *d) {
+  return d->integrated;
+}
+long msc_dem_pairs_computed(const msc_dem *d) {
+  return d->pairs_computed;
+}
+
 /* ---- integration ---- */
 
-static void kick(msc_dem *d, double half_dt, const double *fext, const double *text) {
+static void kick(msc_dem *d, double half_dt, const double *fext, const double *text,
+                 const unsigned char *sel) {
   int n = d->n;
   double ld = d->local_damping;
 #pragma omp parallel for schedule(static) if (n > 2000)
   for (int i = 0; i < n; i++) {
-    if (d->fixed[i]) continue;
+    if (d->fixed[i] || (sel && !sel[i])) continue;
     for (int a = 0; a < 3; a++) {
       double F = d->f[3 * i + a] + d->m[i] * d->gravity[a] + (fext ? fext[3 * i + a] : 0.0);
       double T = d->t[3 * i + a] + (text ? text[3 * i + a] : 0.0);
@@ -936,17 +1112,18 @@ static void kick(msc_dem *d, double half_dt, const double *fext, const double *t
   }
 }
 
-int msc_dem_step(msc_dem *d, double dt_si, const double *external_force, const double *external_torque,
-                 msc_error *err) {
+/* One step; migrate: take the owners again after it (the owners must stay those the external forces were
+ * handed to for all sub-steps of an advance). */
+static int dem_step(msc_dem *d, double dt_si, const double *external_force, const double *external_torque,
+                    bool migrate, msc_error *err) {
   if (!(dt_si > 0.0) || !isfinite(dt_si))
     return msc_error_set(err, "", "DEM: step must be > 0 s (got %g)", dt_si);
   int n = d->n;
-  kick(d, 0.5 * dt_si, external_force, external_torque);
-  double vmax2 = 0.0;
+  const unsigned char *sel = d->has_ranks ? d->mine : NULL;
+  kick(d, 0.5 * dt_si, external_force, external_torque, sel);
   for (int i = 0; i < n; i++) {
-    if (d->fixed[i]) continue;
-    double v2 = dot3(d->v + 3 * i, d->v + 3 * i);
-    if (v2 > vmax2) vmax2 = v2;
+    if (d->fixed[i] || (sel && !sel[i])) continue;
+    d->integrated++;
     for (int a = 0; a < 3; a++) {
       double x = d->x[3 * i + a] + dt_si * d->v[3 * i + a];
       if (d->periodic[a]) {
@@ -958,19 +1135,37 @@ int msc_dem_step(msc_dem *d, double dt_si, const double *external_force, const d
       d->x[3 * i + a] = x;
     }
   }
+  /* the other owners' grains, moved; then every rank tests the same largest speed for the rebuild */
+  if (sel && sync_motion(d, err)) return -1;
+  double vmax2 = 0.0;
+  for (int i = 0; i < n; i++) {
+    if (d->fixed[i]) continue;
+    double v2 = dot3(d->v + 3 * i, d->v + 3 * i);
+    if (v2 > vmax2) vmax2 = v2;
+  }
   for (int w = 0; w < d->n_walls; w++)
     if (d->walls[w].active) d->walls[w].offset += dt_si * dot3(d->walls[w].velocity, d->walls[w].normal);
   d->disp_accum += sqrt(vmax2) * dt_si;
   if (2.0 * d->disp_accum > d->skin || d->need_rebuild) {
     if (rebuild_pairs(d, err)) return -1;
   }
-  compute_forces(d, dt_si);
-  kick(d, 0.5 * dt_si, external_force, external_torque);
+  compute_forces_sel(d, dt_si, sel);
+  kick(d, 0.5 * dt_si, external_force, external_torque, sel);
+  if (sel) {
+    if (sync_state(d, err)) return -1;
+    wall_sums(d);
+  }
   d->time += dt_si;
   d->steps++;
   d->dt_last = dt_si;
   servo_update(d, dt_si);
+  if (sel && migrate) update_owners(d); /* a grain whose centre moved to another rank's cells is its now */
   return 0;
+}
+
+int msc_dem_step(msc_dem *d, double dt_si, const double *external_force, const double *external_torque,
+                 msc_error *err) {
+  return dem_step(d, dt_si, external_force, external_torque, true, err);
 }
 
 int msc_dem_advance(msc_dem *d, double dt_outer_si, int substeps, const double *external_force,
@@ -978,7 +1173,7 @@ int msc_dem_advance(msc_dem *d, double dt_outer_si, int substeps, const double *
   if (substeps < 1) return msc_error_set(err, "", "DEM: substeps must be >= 1 (got %d)", substeps);
   double h = dt_outer_si / substeps;
   for (int k = 0; k < substeps; k++)
-    if (msc_dem_step(d, h, external_force, external_torque, err)) return -1;
+    if (dem_step(d, h, external_force, external_torque, k == substeps - 1, err)) return -1;
   return 0;
 }
 
@@ -1188,5 +1383,6 @@ int msc_dem_load_state(msc_dem *d, const void *blob, size_t size, msc_error *err
     return msc_error_set(err, "", "DEM state: truncated or oversized blob (%zu bytes)", size);
   d->n_pairs = hdr[2];
   bin_grains(d); /* the cell list is derived from positions */
+  if (d->has_ranks) update_owners(d);
   return 0;
 }

@@ -91,6 +91,16 @@ struct msc_dem {
   double time;
   long steps;
   double dt_last;
+  /* grains over ranks (msc_dem_set_ranks, docs/scale-out.md section 4); has_ranks 0: every grain here */
+  int has_ranks;
+  msc_dem_ranks ranks;
+  int *owner;          /* n, the rank owning each grain (the cell of its centre), after the last step */
+  unsigned char *mine; /* n, owner == this rank */
+  double *sync_send, *sync_recv;
+  size_t cap_send, cap_recv;
+  int *sync_counts, *sync_displs; /* ranks.size */
+  long integrated;                /* grain steps this rank integrated (free grains it owned) */
+  long pairs_computed;            /* pair force evaluations on this rank */
 };
 
 enum { MSC_DEM_NO_DOMAIN_WALLS = 1 };

@@ -67,20 +67,22 @@ void msc_lbm_sub_phi_update(msc_backend *b) {
   msc_lbm_phi_update(b);
 }
 
-void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, double *band) {
+void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, const uint8_t *mask, double *band) {
   const double fw = 4.0 / b->lat.width_lat;
   double s = *band;
+  size_t o = 0;
   for (int z = z_lo; z < z_hi; z++)
     for (int y = 0; y < b->ny; y++)
-      for (int x = 0; x < b->nx; x++) {
-        if (solid_at(b, msc_lbm_idx(b, x, y, z))) continue;
+      for (int x = 0; x < b->nx; x++, o++) {
+        if (solid_at(b, msc_lbm_idx(b, x, y, z)) || (mask && !mask[o])) continue;
         const double p = fmin(fmax(b->phi[msc_lbm_pad(b, x, y, z)], 0.0), 1.0);
         s += fw * p * (1 - p);
       }
   *band = s;
 }
 
-void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, double *added) {
+void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, const uint8_t *mask, double A,
+                              double *added) {
   msc_velset vp;
   msc_velset_get(b->lat.phase_lattice, &vp);
   const double fw = 4.0 / b->lat.width_lat;
@@ -88,11 +90,12 @@ void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, doub
   const double k = exp(fmin(fmax(A * fw, -50.0), 50.0));
   const size_t n = b->n;
   double s = *added;
+  size_t o = 0;
   for (int z = z_lo; z < z_hi; z++)
     for (int y = 0; y < b->ny; y++)
-      for (int x = 0; x < b->nx; x++) {
+      for (int x = 0; x < b->nx; x++, o++) {
         const size_t c = msc_lbm_idx(b, x, y, z);
-        if (solid_at(b, c)) continue;
+        if (solid_at(b, c) || (mask && !mask[o])) continue;
         double *ph = &b->phi[msc_lbm_pad(b, x, y, z)];
         const double p = fmin(fmax(*ph, 0.0), 1.0);
         const double target = p * k / (1.0 - p + p * k);

@@ -42,10 +42,11 @@ void msc_lbm_sub_set_rho_ref(msc_backend *b, double phisum, double cells);
 void msc_lbm_sub_phi_update(msc_backend *b);
 
 /* The condensation operator of volume.c split at its sums (docs/model.md section 8): band continues
- * *band = sum 4/W phi (1 - phi) over owned fluid cells; apply adds A 4/W phi (1 - phi) (clamped) and
- * continues *added. */
-void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, double *band);
-void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, double A, double *added);
+ * *band = sum 4/W phi (1 - phi) over owned fluid cells; apply shifts the profile by A cells there and
+ * continues *added. Both take only the cells of mask (planes [z_lo, z_hi), lbm/volume_mask.h; NULL: all). */
+void msc_lbm_sub_band(const msc_backend *b, int z_lo, int z_hi, const uint8_t *mask, double *band);
+void msc_lbm_sub_apply_volume(msc_backend *b, int z_lo, int z_hi, const uint8_t *mask, double A,
+                              double *added);
 
 /* The booking of newly covered cells chained over the ranks (docs/stability.md item 19). defer_booking
  * gives the window a buffer of one byte a cell (kept by the caller; NULL: book inside set_solids, as one

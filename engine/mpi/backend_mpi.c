@@ -25,6 +25,8 @@
 #include <string.h>
 
 #include "lbm/subdomain.h"
+#include "lbm/volume_mask.h"
+#include "meniscus/dem.h"
 #include "meniscus/mpi_collect.h"
 
 /* planes of the interior updated between two polls of the messages in flight */
@@ -58,6 +60,7 @@ typedef struct mpi_backend {
   int *counts, *displs;
   int ns_global;     /* spheres of the last set_solids */
   uint8_t *old_kind; /* the window's solid map before a move, for the chained booking (two fluids, solids) */
+  msc_dem *dem;      /* the run's DEM, whose grains the ranks divide (mpi_attach_dem), or NULL */
   msc_mpi_halo_stats stats;
   size_t bytes_this_step;
   double wait_this_step;
@@ -668,6 +671,51 @@ static int mpi_step(msc_backend *bb, long n, msc_error *err) {
   return 0;
 }
 
+/* The cells the operator may change (lbm/volume_mask.h) over ranks: each rank flags the interface cells of
+ * its owned planes (phi one plane beyond each face is current), the flags of the whole lattice are gathered
+ * (one byte a cell) and each rank dilates them for its own planes, so the mask is the one lattice's. (Only
+ * the 2 W planes beyond each face are needed: a gather of those would scale to many ranks.) */
+static int mpi_volume_mask(mpi_backend *m, uint8_t **mask_out, msc_error *err) {
+  *mask_out = NULL;
+  const size_t n_all = m->plane * (size_t)m->nz_global, own = m->plane * (size_t)(m->hi - m->lo);
+  uint8_t *all = malloc(n_all), *tmp = malloc(n_all), *mask = malloc(own ? own : 1);
+  int rc = 0;
+  if (!all || !tmp || !mask)
+    rc = msc_error_set(err, "", "change_volume: out of memory for the interface mask (%zu cells)", n_all);
+  else if (n_all > 2147483647u)
+    rc = msc_error_set(err, "", "change_volume: %zu cells are too many to gather the interface mask", n_all);
+  if (agree(m, rc, err)) {
+    free(all);
+    free(tmp);
+    free(mask);
+    return -1;
+  }
+  msc_lbm_interface_flags(m->local, m->own_lo, m->own_hi, all + (size_t)m->lo * m->plane);
+  for (int r = 0; r < m->size; r++) {
+    const int base = m->nz_global / m->size, extra = m->nz_global % m->size;
+    const int lo = r * base + (r < extra ? r : extra), planes = base + (r < extra ? 1 : 0);
+    m->displs[r] = (int)((size_t)lo * m->plane);
+    m->counts[r] = (int)((size_t)planes * m->plane);
+  }
+  const int grc =
+      MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, all, m->counts, m->displs, MPI_BYTE, m->comm);
+  if (grc != MPI_SUCCESS) {
+    free(all);
+    free(tmp);
+    free(mask);
+    return mpi_fail(err, "MPI_Allgatherv (interface mask)", grc);
+  }
+  const int dims[3] = {m->nx, m->ny, m->nz_global};
+  bool periodic[3];
+  for (int d = 0; d < 3; d++) periodic[d] = m->glat.boundary[d] == MSC_BOUNDARY_PERIODIC;
+  msc_volume_mask_dilate(all, tmp, dims, periodic, msc_volume_mask_radius(m->glat.width_lat), m->lo, m->hi,
+                         mask);
+  free(all);
+  free(tmp);
+  *mask_out = mask;
+  return 0;
+}
+
 static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.change_volume(m->local, dvolume, applied, err);
@@ -675,25 +723,40 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
     return msc_error_set(err, "", "change_volume needs two fluids (the plan has no phase field)");
   if (!isfinite(dvolume)) return msc_error_set(err, "", "change_volume: volume %g is not finite", dvolume);
   if (ensure_phi(m, err)) return -1;
+  uint8_t *mask;
+  if (mpi_volume_mask(m, &mask, err)) return -1;
   /* volume.c, with each sum chained over the ranks */
   double done = 0, shift = 0;
   for (int pass = 0; pass < MSC_VOLUME_PASSES; pass++) {
     const double left = dvolume - done;
     if (fabs(left) <= 1e-12 * fmax(fabs(dvolume), 1e-300)) break;
     double band = 0;
-    if (chain_begin(m, &band, 1, err)) return -1;
-    msc_lbm_sub_band(m->local, m->own_lo, m->own_hi, &band);
-    if (chain_end(m, &band, 1, err)) return -1;
+    int rc = chain_begin(m, &band, 1, err);
+    if (!rc) {
+      msc_lbm_sub_band(m->local, m->own_lo, m->own_hi, mask, &band);
+      rc = chain_end(m, &band, 1, err);
+    }
+    if (rc) {
+      free(mask);
+      return -1;
+    }
     if (band <= 1e-14) break;
     const double A = msc_volume_pass_shift(shift, left / band);
     if (A == 0.0) break;
     double added = 0;
-    if (chain_begin(m, &added, 1, err)) return -1;
-    msc_lbm_sub_apply_volume(m->local, m->own_lo, m->own_hi, A, &added);
-    if (chain_end(m, &added, 1, err)) return -1;
+    rc = chain_begin(m, &added, 1, err);
+    if (!rc) {
+      msc_lbm_sub_apply_volume(m->local, m->own_lo, m->own_hi, mask, A, &added);
+      rc = chain_end(m, &added, 1, err);
+    }
+    if (rc) {
+      free(mask);
+      return -1;
+    }
     shift += A;
     done += added;
   }
+  free(mask);
   double v[2] = {0, 0};
   if (chain_begin(m, v, 2, err)) return -1;
   msc_lbm_sub_phi_sum(m->local, m->own_lo, m->own_hi, &v[0], &v[1]);
@@ -703,6 +766,115 @@ static int mpi_change_volume(msc_backend *bb, double dvolume, double *applied, m
   /* h changed on owned cells next to the faces too */
   m->dist_ok = m->phi_ok = false;
   if (applied) *applied = done;
+  return 0;
+}
+
+/* ---- grains over ranks (docs/scale-out.md section 4) ---- */
+
+/* The rank holding the cell of a grain's centre (cell centres at origin + (i + 1/2) dx; a centre beyond a
+ * wall face belongs to the slab next to it). */
+static int grain_owner(void *user, const double x_si[3]) {
+  const mpi_backend *m = user;
+  const int nz = m->nz_global;
+  const double zc = floor((x_si[2] - m->glat.origin[2]) / m->glat.dx_si);
+  int z;
+  if (!isfinite(zc)) {
+    z = 0;
+  } else if (m->glat.boundary[2] == MSC_BOUNDARY_PERIODIC) {
+    const double w = fmod(zc, (double)nz);
+    z = (int)(w < 0 ? w + nz : w);
+  } else {
+    z = zc < 0 ? 0 : (zc >= nz ? nz - 1 : (int)zc);
+  }
+  /* the slab rule of mpi_create: the first nz mod P slabs have one plane more */
+  const int P = m->size, base = nz / P, extra = nz % P;
+  const int big = extra * (base + 1);
+  return z < big ? z / (base + 1) : extra + (z - big) / base;
+}
+
+static int grain_allgatherv(void *user, const void *mine, int n_mine, void *all, const int *counts,
+                            const int *displs, msc_error *err) {
+  mpi_backend *m = user;
+  const int rc = MPI_Allgatherv(mine, n_mine, MPI_BYTE, all, counts, displs, MPI_BYTE, m->comm);
+  return rc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Allgatherv (grains)", rc);
+}
+
+static int mpi_attach_dem(msc_backend *bb, msc_dem *dem, msc_error *err) {
+  mpi_backend *m = as_mpi(bb);
+  if (m->size == 1 || !dem) return 0; /* one rank: the DEM as without MPI */
+  const msc_dem_ranks r = {
+      .rank = m->rank, .size = m->size, .user = m, .owner = grain_owner, .allgatherv = grain_allgatherv};
+  const int rc = msc_dem_set_ranks(dem, &r, err);
+  if (rc == 0) m->dem = dem;
+  return agree(m, rc, err);
+}
+
+/* The coupling step's force partials of each grain summed on its owner only, in rank order (the owner is the
+ * one rank whose DEM reads them); the other ranks' entries are 0. Every rank sends each owner the partials of
+ * its grains (MPI_Alltoallv). */
+static int reduce_to_owners(mpi_backend *m, msc_reduction *fr, int ns, msc_error *err) {
+  const int *owner = msc_dem_owners(m->dem);
+  if (!owner || msc_dem_n_grains(m->dem) != ns)
+    return msc_error_set(err, "", "mpi backend: %d spheres but the DEM divides %d grains", ns,
+                         msc_dem_n_grains(m->dem));
+  double *arrays[6] = {fr->force,  fr->force_pressure, fr->force_viscous,
+                       fr->torque, fr->force_coupling, fr->torque_coupling};
+  int k_present[6], np = 0;
+  for (int k = 0; k < 6; k++)
+    if (arrays[k]) k_present[np++] = k;
+  const int P = m->size, me = m->rank, per = 3 * np;
+  int *cnt = calloc(4 * (size_t)P, sizeof(int));
+  if (!cnt) return msc_error_set(err, "", "out of memory for the grain owners' counts");
+  int *sc = cnt, *sd = cnt + P, *rcnt = cnt + 2 * P, *rd = cnt + 3 * P;
+  int n_mine = 0;
+  for (int g = 0; g < ns; g++) {
+    sc[owner[g]] += per;
+    n_mine += owner[g] == me;
+  }
+  for (int r = 0; r < P; r++) {
+    sd[r] = r ? sd[r - 1] + sc[r - 1] : 0;
+    rcnt[r] = n_mine * per;
+    rd[r] = r * n_mine * per;
+  }
+  double *send = malloc(((size_t)ns * per + (size_t)P * n_mine * per + 1) * sizeof(double));
+  if (!send) {
+    free(cnt);
+    return msc_error_set(err, "", "out of memory for %d grains' force partials", ns);
+  }
+  double *recv = send + (size_t)ns * per;
+  int *fill = malloc((size_t)P * sizeof(int));
+  if (!fill) {
+    free(send);
+    free(cnt);
+    return msc_error_set(err, "", "out of memory for the grain owners' counts");
+  }
+  memcpy(fill, sd, (size_t)P * sizeof(int));
+  for (int g = 0; g < ns; g++)
+    for (int k = 0; k < np; k++)
+      for (int a = 0; a < 3; a++) send[fill[owner[g]]++] = arrays[k_present[k]][3 * g + a];
+  free(fill);
+  int rc = MPI_Alltoallv(send, sc, sd, MPI_DOUBLE, recv, rcnt, rd, MPI_DOUBLE, m->comm);
+  if (rc != MPI_SUCCESS) {
+    free(send);
+    free(cnt);
+    return mpi_fail(err, "MPI_Alltoallv (grain forces)", rc);
+  }
+  int j = 0;
+  for (int g = 0; g < ns; g++) {
+    const bool mine = owner[g] == me;
+    for (int k = 0; k < np; k++)
+      for (int a = 0; a < 3; a++) {
+        double v = 0.0;
+        if (mine) {
+          v = recv[(size_t)j * per + 3 * k + a];
+          for (int r = 1; r < P; r++) v += recv[(size_t)rd[r] + (size_t)j * per + 3 * k + a];
+        }
+        arrays[k_present[k]][3 * g + a] = v;
+      }
+    j += mine;
+  }
+  free(send);
+  free(cnt);
   return 0;
 }
 
@@ -749,6 +921,9 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   fr.force_coupling = out->force_coupling;
   fr.torque_coupling = out->torque_coupling;
   msc_lbm_sub_forces(m->local, &fr);
+  /* a coupling step (the DEM's forces): each grain's to its owner; a record's: to every rank, whose
+   * protocol reads them all (the equilibrium residual decides the stage on every rank alike) */
+  if (m->dem && fr.force_coupling) return reduce_to_owners(m, &fr, ns, err);
   return msc_mpi_reduce_record(&fr, ns, m->comm, err);
 }
 
@@ -871,4 +1046,5 @@ const msc_backend_ops msc_backend_mpi_cpu = {
     .save_state = mpi_save_state,
     .load_state = mpi_load_state,
     .destroy = mpi_destroy,
+    .attach_dem = mpi_attach_dem,
 };

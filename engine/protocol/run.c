@@ -371,6 +371,9 @@ static int execute(msc_run_ctx *c, msc_run_status *status, msc_error *err) {
     c->dem_substeps = 0;
   }
   if (c->plan.lattice && start_lattice(c, err)) return -1;
+  /* a backend over ranks divides the DEM's grains among them (docs/scale-out.md section 4) */
+  if (c->dem && c->plan.lattice && c->ops->attach_dem && c->ops->attach_dem(c->backend, c->dem, err))
+    return -1;
   c->cur.magic = MSC_CURSOR_MAGIC;
   c->cur.prev_suction = NAN;
   c->cur.prev_n_bodies = -1;

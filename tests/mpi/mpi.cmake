@@ -36,6 +36,11 @@ if(TARGET meniscus_mpi)
   msc_mpi_test(NAME mpi_halo SOURCES ${CMAKE_CURRENT_LIST_DIR}/halo_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_stream SOURCES ${CMAKE_CURRENT_LIST_DIR}/stream_test.c RANKS 1 2 4 TIMEOUT 120)
   msc_mpi_test(NAME mpi_collect SOURCES ${CMAKE_CURRENT_LIST_DIR}/collect_test.c RANKS 1 2 4 TIMEOUT 120)
+  # Grains over ranks (msc_dem_set_ranks, docs/scale-out.md section 4): 128 colliding grains driven across
+  # the z slabs and a servo wall, divided over the ranks, bit-identical to the undivided DEM after every
+  # advance; every grain step integrated by exactly one rank, owners changing, contacts across owners
+  msc_mpi_test(NAME mpi_dem_owner SOURCES ${CMAKE_CURRENT_LIST_DIR}/dem_owner_test.c RANKS 1 2 4 TIMEOUT 120)
+  target_include_directories(mpi_dem_owner PRIVATE ${CMAKE_SOURCE_DIR}/engine)
   # The CPU backend over ranks against the CPU backend on the whole lattice, scene by scene (periodic and wall
   # z faces, wetting ghosts cut by the slab faces, moving solids, volume change, one fluid): fields identical,
   # forces within 1e-11, and the bytes of the minimal exchange per step (tests/mpi/backend_test.c)
@@ -79,16 +84,27 @@ if(TARGET meniscus_mpi)
                    --rel 1e-11 --sums grains/force grains/torque stages/force stages/torque
                    series/residual=1.2e-10)
   # A free grain whose centre crosses the slab boundary at z = 12 (200 steps take it from z = 11 to 13.8 cells)
-  # while it drives the fluid: the DEM runs on every rank from the summed forces, so the grain's trajectory
+  # while it drives the fluid, and so changes owner (docs/scale-out.md section 4): its owner integrates it from
+  # the forces reduced to it and the DEM state is gathered to every rank after each step, so the trajectory
   # carries the force sums' rounding (<= 1e-11 of the largest force, above) into the bounce-back wall velocity,
   # and every field and series value follows it linearly: all values must agree within 1e-10 of the largest of
   # their column (measured: 1e-13; a wrong halo or a link counted twice gives >= 1e-4).
   add_test(NAME mpi_ranks_moving_grain
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/moving-grain.json
                    --rel 1e-10 --sums fields grains series stages clusters stress)
-  # Checkpoints over ranks: stopped by SIGTERM and resumed on 2 and 4 ranks, bit-identical to an uninterrupted
-  # run of the same rank count (a free grain crossing the slab faces: DEM state, moving solids, phi); a set
-  # resumed on another rank count is refused (tests/mpi/ranks_checkpoint.sh)
+  # Two free grains that collide obliquely across the slab faces in a coupled run (docs/scale-out.md section
+  # 4): the pair straddles z = 12 on 2 ranks (owners 0 and 1) and spans three slabs on 4, and the struck grain
+  # crosses z = 18 (a new owner) after the impact; both owners evaluate the pair (tangential spring, spin).
+  # Same bound and reasoning as the moving grain (measured: positions and fields identical, forces and
+  # torques within 1.4e-15 of the largest, the residual 2.5e-15).
+  add_test(NAME mpi_ranks_owned_contact
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/owned-contact.json
+                   --rel 1e-10 --sums fields grains series stages clusters stress)
+  set_tests_properties(mpi_ranks_owned_contact PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
+                       SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
+  # Checkpoints over ranks: stopped by SIGUSR1 and resumed on 2 and 4 ranks from the set the manifest names (a
+  # torn file of the next generation beside it is ignored), bit-identical to an uninterrupted run of the same
+  # rank count; a set resumed on another rank count is refused (tests/mpi/ranks_checkpoint.sh)
   add_test(NAME mpi_ranks_checkpoint
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_checkpoint.sh ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint.json)
   # The same with a free grain crossing the slab faces (DEM state, moving solids; was docs/stability.md Owed 20:
@@ -98,14 +114,19 @@ if(TARGET meniscus_mpi)
                    ${CMAKE_CURRENT_LIST_DIR}/specs/checkpoint-moving.json)
   set_tests_properties(mpi_ranks_checkpoint_moving PROPERTIES LABELS "mpi" TIMEOUT 600 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
-  # meniscusd runs a "ranks": 2 job through mpirun end to end, and cancels one (server/mpi_job.c)
+  # meniscusd runs a "ranks": 2 job through mpirun end to end; a daemon stop checkpoints a long one, whose set
+  # then loses a rank's file: the next daemon starts it over and says why; then it is cancelled (server/mpi_job.c)
   add_test(NAME mpi_daemon_ranks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_ranks.sh)
+  # a 2-rank job checkpointed by a daemon stop (SIGUSR1 to mpirun) and resumed by the next daemon from its
+  # checkpoint set: series and results file those of an uninterrupted run (tests/mpi/daemon_resume.sh)
+  add_test(NAME mpi_daemon_resume COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_resume.sh)
   # the same through sbatch on a private single-node Slurm (server/slurm_job.c): results equal to the mpirun
-  # path, RUNNING in squeue, found again after a daemon SIGTERM and SIGKILL, scancel on cancel, a job Slurm
+  # path, RUNNING in squeue, found again after a daemon SIGTERM and SIGKILL, submitted again with --resume after
+  # Slurm's SIGUSR1 checkpointed and stopped it, scancel on cancel, a job Slurm
   # forgot ends failed; skipped (77) without Debian's slurmctld/slurmd/slurm-client or root
   add_test(NAME mpi_slurm_daemon COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/slurm_daemon.sh)
   set_tests_properties(mpi_ranks_laplace_drop mpi_ranks_doublet mpi_ranks_wet_assembly mpi_ranks_moving_grain
-                       mpi_ranks_checkpoint mpi_daemon_ranks mpi_slurm_daemon
+                       mpi_ranks_checkpoint mpi_daemon_ranks mpi_daemon_resume mpi_slurm_daemon
                        PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
   set_tests_properties(mpi_ranks_checkpoint PROPERTIES TIMEOUT 600) # 5 runs of 2 and 4 ranks, oversubscribed

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "meniscus/observe.h"
 #include "meniscus/plan.h"
 #include "meniscus/units.h"
 
@@ -63,6 +64,20 @@ typedef struct msc_reduction {
 } msc_reduction;
 
 typedef struct msc_backend msc_backend; /* opaque, owned by the implementation */
+struct msc_dem;                         /* meniscus/dem.h (attach_dem) */
+
+/* The pressure sums of one phase's clusters from which the suction is evaluated on the host
+ * (engine/observe/fluid_observables.h, msc_fluid_cluster_sums): for cluster l and tier t = 0 (bulk phi and
+ * clear of solids), 1 (bulk phi), 2 (every cell of the cluster), pressure[MSC_PRESSURE_TIERS * l + t] is the
+ * sum of the lattice pressure over the tier's cells and cells[...] their number. Arrays malloc'ed, count
+ * entries of MSC_PRESSURE_TIERS; free with msc_cluster_sums_free. */
+#define MSC_PRESSURE_TIERS 3
+typedef struct msc_cluster_sums {
+  int count; /* clusters */
+  double *pressure;
+  long *cells;
+} msc_cluster_sums;
+void msc_cluster_sums_free(msc_cluster_sums *s);
 
 /* Passes of change_volume: the shift's first estimate is linear in it, each pass corrects what the profile's
  * curvature left (docs/model.md section 8). */
@@ -105,6 +120,18 @@ typedef struct msc_backend_ops {
   int (*save_state)(msc_backend *b, void **blob, size_t *size, msc_error *err);
   int (*load_state)(msc_backend *b, const void *blob, size_t size, msc_error *err);
   void (*destroy)(msc_backend *b);
+  /* Optional; NULL: the caller fetches phi and pressure and labels on the host (the CPU backends). The
+   * record's cluster analysis of one phase (liquid: phi > 0.5, else the gas) on the backend's own fields and
+   * solid map: *out receives the table of msc_clusters_find (same numbering, spans, faces, touched grains =
+   * spheres of index < n_grains; volumes to summation order; label = NULL), *sums the clusters' pressure sums
+   * (msc_cluster_sums). Only per-cluster values cross to the host. Free with msc_clusters_free and
+   * msc_cluster_sums_free, also after an error. */
+  int (*cluster_sums)(msc_backend *b, bool liquid, int n_grains, msc_clusters *out, msc_cluster_sums *sums,
+                      msc_error *err);
+  /* Optional; NULL: the DEM runs whole in this process. A backend over ranks hands the run's DEM the owner of
+   * each grain and the gathers between ranks (msc_dem_set_ranks, docs/scale-out.md section 4); its reduce
+   * then gives the coupling forces of a grain to its owner only. */
+  int (*attach_dem)(msc_backend *b, struct msc_dem *dem, msc_error *err);
 } msc_backend_ops;
 
 extern const msc_backend_ops msc_backend_cpu;

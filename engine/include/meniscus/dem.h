@@ -107,6 +107,35 @@ double msc_dem_sample_box(const msc_dem *d, double lo[3], double hi[3]);
 int msc_dem_save_state(const msc_dem *d, void **blob, size_t *size, msc_error *err); /* free(*blob) */
 int msc_dem_load_state(msc_dem *d, const void *blob, size_t size, msc_error *err);
 
+/* Grains over ranks (docs/scale-out.md section 4). Every rank holds the same DEM; with ranks set, a rank
+ * integrates only the grains it owns (owner(x) == rank for the centre x) and evaluates only the contacts that
+ * touch one of them (a pair across owners on both, in the list's (min id, max id) order, so both get the same
+ * force bit for bit) and the wall contacts of its own grains. After the drift of each step the owners'
+ * positions and half-step velocities are gathered (allgatherv over all ranks, in rank order, each rank's part
+ * its own grains ascending); after the second kick their velocities, forces, torques, wall contacts and the
+ * pairs whose first grain they own (contact history): so every rank again holds the whole state,
+ * bit-identical to one DEM without ranks given the same external forces, and a grain that moved to another
+ * owner (owners are taken again after msc_dem_step and at the end of msc_dem_advance: the rank the external
+ * forces went to integrates a grain for all sub-steps) continues there with its history. Wall forces and
+ * stresses are summed in grain order from the gathered contacts, so they are counted once and the servo moves
+ * every rank's wall alike. External forces are read only for the grains a rank owns. */
+typedef struct msc_dem_ranks {
+  int rank, size;
+  void *user;
+  /* the rank owning a grain centred at x_si (every rank must answer the same) */
+  int (*owner)(void *user, const double x_si[3]);
+  /* collective over the ranks: all = the concatenation of every rank's mine (counts[r] bytes at displs[r]) */
+  int (*allgatherv)(void *user, const void *mine, int n_mine, void *all, const int *counts, const int *displs,
+                    msc_error *err);
+} msc_dem_ranks;
+int msc_dem_set_ranks(msc_dem *d, const msc_dem_ranks *ranks, msc_error *err);
+/* The owner of each grain (n_grains), NULL without ranks. */
+const int *msc_dem_owners(const msc_dem *d);
+/* Work done on this rank since creation: grain steps integrated (free grains owned), pair force evaluations.
+ */
+long msc_dem_integrated(const msc_dem *d);
+long msc_dem_pairs_computed(const msc_dem *d);
+
 /* Packing generator (scene->packing): random insertion without overlap in a box, six walls, compaction with
  * gravity off and friction 0 by servo-controlled walls to the target porosity or confining stress (on a
  * softened copy of the material), relaxation with the real material. Replaces the scene's grains (must be
