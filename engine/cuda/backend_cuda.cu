@@ -440,9 +440,11 @@ static int cu_load_state(msc_backend *b, const void *blob, size_t size, msc_erro
   return 0;
 }
 
+/* positional (C++17 has no designated initializers): the order of msc_backend_ops */
 static const msc_backend_ops cuda_ops = {
     "cuda",    cu_create,      cu_set_solids, cu_init_fields, cu_step,    cu_change_volume,
-    cu_reduce, cu_fetch_field, cu_save_state, cu_load_state,  cu_destroy,
+    cu_reduce, cu_fetch_field, cu_save_state, cu_load_state,  cu_destroy, msc_cuda_cluster_sums,
+    NULL, /* attach_dem: the DEM runs whole in this process */
 };
 
 extern "C" const msc_backend_ops *msc_backend_cuda(void) {

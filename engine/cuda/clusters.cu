@@ -15,7 +15,11 @@
  *    axis). No cycle inside a part crosses a periodic face, so its winding is zero, and the winding of every
  *    cycle of the cell graph is a sum of the windings of the part graph's cycles: the spans bits are the
  *    CPU's. Cluster ids in the order of each cluster's lowest part root = its first cell in scan order: the
- *    CPU's numbering. */
+ *    CPU's numbering.
+ * 5. For the record's suction (the backend's cluster_sums op): each cell's cluster label on the device, then
+ *    per cluster and tier (bulk phi clear of solids, bulk phi, every cell: msc_fluid_cluster_sums) the sum of
+ *    the lattice pressure and the count, atomicAdd per warp where the warp's cells share a cluster (the usual
+ *    case: one large gas cluster would otherwise serialise n atomics on one address), per cell elsewhere. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,6 +29,8 @@
 
 #include "cuda/cell.cuh"
 #include "cuda/cuda_info.h"
+#include "cuda/pressure.cuh"
+#include "observe/fluid_observables.h"
 
 MSC_DEV bool cc_in(const msc_cu_view &v, size_t c, int x, int y, int z, bool liquid) {
   if (v.kind && v.kind[c] == MSC_CELL_SOLID) return false;
@@ -176,6 +182,54 @@ __global__ void cc_label_kernel(msc_cu_view v, const int32_t *parent, const int3
   }
 }
 
+/* step 5: the pressure sums of the clusters (msc_fluid_cluster_sums, tier by tier); all 32 lanes of a warp
+ * walk the cells together, so the warp-wide shuffles see every lane */
+template <int Q>
+__global__ void cc_sums_kernel(msc_cu_view v, bool liquid, const int32_t *label, double *psum,
+                               unsigned long long *pcnt) {
+  const unsigned full = 0xffffffffu, lane = threadIdx.x & 31u;
+  const int nd[3] = {v.nx, v.ny, v.nz};
+  const size_t stride = (size_t)gridDim.x * blockDim.x;
+  for (size_t base = (size_t)blockIdx.x * blockDim.x + (threadIdx.x - lane); base < v.n; base += stride) {
+    const size_t c = base + lane;
+    const int32_t l = c < v.n ? label[c] : -1;
+    double s[MSC_PRESSURE_TIERS] = {0, 0, 0};
+    unsigned long long k[MSC_PRESSURE_TIERS] = {0, 0, 0};
+    if (l >= 0) {
+      int x, y, z;
+      cc_xyz(v, c, &x, &y, &z);
+      const double p = cu_cell_pressure<Q, true>(v, c, x, y, z);
+      const bool bulk = msc_bulk_phi(v.phi[cu_pad(v, x, y, z)], liquid);
+      const bool near =
+          bulk && v.kind && msc_near_solid_cell(v.kind, MSC_CELL_SOLID, nd, v.periodic, x, y, z);
+      if (bulk && !near) s[0] = p, k[0] = 1;
+      if (bulk) s[1] = p, k[1] = 1;
+      s[2] = p, k[2] = 1;
+    }
+    const int32_t l0 = __shfl_sync(full, l, 0);
+    if (__all_sync(full, l == l0)) {
+      if (l0 < 0) continue;
+      for (int off = 16; off > 0; off /= 2)
+        for (int t = 0; t < MSC_PRESSURE_TIERS; t++) {
+          s[t] += __shfl_down_sync(full, s[t], off);
+          k[t] += __shfl_down_sync(full, k[t], off);
+        }
+      if (lane == 0)
+        for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
+          if (k[t]) {
+            atomicAdd(&psum[MSC_PRESSURE_TIERS * (size_t)l0 + t], s[t]);
+            atomicAdd(&pcnt[MSC_PRESSURE_TIERS * (size_t)l0 + t], k[t]);
+          }
+    } else if (l >= 0) {
+      for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
+        if (k[t]) {
+          atomicAdd(&psum[MSC_PRESSURE_TIERS * (size_t)l + t], s[t]);
+          atomicAdd(&pcnt[MSC_PRESSURE_TIERS * (size_t)l + t], k[t]);
+        }
+    }
+  }
+}
+
 /* ---- host side ---- */
 
 /* the CPU's union-find with displacements (clusters.c), over parts */
@@ -305,8 +359,44 @@ static void cc_host_free(cc_host *h) {
   free(h->rf), free(h->pk), free(h->gk), free(h->pairs);
 }
 
-static int cc_run(msc_cu *b, bool liquid, int n_grains, bool want_labels, msc_clusters *out, cc_mem *mem,
-                  cc_host *h, msc_error *err) {
+/* step 5 from the device labels: count clusters' sums into *sums (host) */
+static int cc_sums(msc_cu *b, const msc_cu_view &v, bool liquid, const int32_t *label_d, int count,
+                   cc_mem *mem, msc_cluster_sums *sums, msc_error *err) {
+  const size_t slots = (size_t)(count > 0 ? count : 1) * MSC_PRESSURE_TIERS;
+  sums->pressure = (double *)calloc(slots, sizeof *sums->pressure);
+  sums->cells = (long *)calloc(slots, sizeof *sums->cells);
+  if (!sums->pressure || !sums->cells)
+    return msc_error_set(err, "", "cuda clusters: out of host memory for %d clusters' sums", count);
+  sums->count = count;
+  if (count == 0) return 0;
+  double *psum_d;
+  unsigned long long *pcnt_d;
+  if (cc_alloc(mem, (void **)&psum_d, slots * sizeof *psum_d, err) ||
+      cc_alloc(mem, (void **)&pcnt_d, slots * sizeof *pcnt_d, err))
+    return -1;
+  MSC_CU(cudaMemsetAsync(psum_d, 0, slots * sizeof *psum_d, b->stream));
+  MSC_CU(cudaMemsetAsync(pcnt_d, 0, slots * sizeof *pcnt_d, b->stream));
+  const unsigned nb = (unsigned)((b->n + 255) / 256 < 4096 ? (b->n + 255) / 256 : 4096);
+  if (b->q == 27)
+    cc_sums_kernel<27><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pcnt_d);
+  else
+    cc_sums_kernel<19><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pcnt_d);
+  MSC_CU_LAUNCHED("cc_sums");
+  unsigned long long *hc = (unsigned long long *)malloc(slots * sizeof *hc);
+  if (!hc) return msc_error_set(err, "", "cuda clusters: out of host memory for %d clusters' sums", count);
+  cudaError_t e =
+      cudaMemcpyAsync(sums->pressure, psum_d, slots * sizeof *psum_d, cudaMemcpyDeviceToHost, b->stream);
+  if (e == cudaSuccess)
+    e = cudaMemcpyAsync(hc, pcnt_d, slots * sizeof *hc, cudaMemcpyDeviceToHost, b->stream);
+  if (e == cudaSuccess) e = cudaStreamSynchronize(b->stream);
+  for (size_t i = 0; e == cudaSuccess && i < slots; i++) sums->cells[i] = (long)hc[i];
+  free(hc);
+  MSC_CU(e);
+  return 0;
+}
+
+static int cc_run(msc_cu *b, bool liquid, int n_grains, bool want_labels, msc_clusters *out,
+                  msc_cluster_sums *sums, cc_mem *mem, cc_host *h, msc_error *err) {
   const size_t n = b->n;
   if (n > (size_t)INT32_MAX) return msc_error_set(err, "", "cuda clusters: %zu cells exceed int32 labels", n);
   if (msc_cu_phi_update(b, err)) return -1;
@@ -460,15 +550,13 @@ static int cc_run(msc_cu *b, bool liquid, int n_grains, bool want_labels, msc_cl
   }
   for (int l = 0; l < count_c; l++)
     out->grains_offset[l + 1] = out->grains_offset[l] + out->n_grains_touched[l];
-  /* per-cell labels only when asked for */
-  if (want_labels) {
+  /* per-cell labels on the device for the sums; to the host only when asked for */
+  if (want_labels || sums) {
     int32_t *ids_d, *id_at, *label_d;
     if (cc_alloc(mem, (void **)&ids_d, mm * sizeof *ids_d, err) ||
         cc_alloc(mem, (void **)&id_at, n * sizeof *id_at, err) ||
         cc_alloc(mem, (void **)&label_d, n * sizeof *label_d, err))
       return -1;
-    out->label = (int32_t *)malloc(n * sizeof *out->label);
-    if (!out->label) return msc_error_set(err, "", "cuda clusters: out of host memory for %zu labels", n);
     MSC_CU(cudaMemcpyAsync(ids_d, h->ids, (size_t)m * sizeof *h->ids, cudaMemcpyHostToDevice, b->stream));
     if (m > 0) {
       cc_scatter_ids_kernel<<<(unsigned)((m + 255) / 256 < 4096 ? (m + 255) / 256 : 4096), 256, 0,
@@ -477,7 +565,12 @@ static int cc_run(msc_cu *b, bool liquid, int n_grains, bool want_labels, msc_cl
     }
     cc_label_kernel<<<nb, 256, 0, b->stream>>>(v, parent, id_at, label_d);
     MSC_CU_LAUNCHED("cc_label");
-    MSC_CU(cudaMemcpyAsync(out->label, label_d, n * sizeof *out->label, cudaMemcpyDeviceToHost, b->stream));
+    if (want_labels) {
+      out->label = (int32_t *)malloc(n * sizeof *out->label);
+      if (!out->label) return msc_error_set(err, "", "cuda clusters: out of host memory for %zu labels", n);
+      MSC_CU(cudaMemcpyAsync(out->label, label_d, n * sizeof *out->label, cudaMemcpyDeviceToHost, b->stream));
+    }
+    if (sums && cc_sums(b, v, liquid, label_d, count_c, mem, sums, err)) return -1;
   }
   MSC_CU(cudaStreamSynchronize(b->stream));
   return 0;
@@ -494,11 +587,36 @@ extern "C" int msc_cuda_clusters(msc_backend *b, bool liquid, int n_grains, bool
   mem.n = 0;
   cc_host h;
   memset(&h, 0, sizeof h);
-  const int rc = cc_run(b, liquid, n_grains, labels, out, &mem, &h, err);
+  const int rc = cc_run(b, liquid, n_grains, labels, out, NULL, &mem, &h, err);
   cudaStreamSynchronize(b->stream); /* before freeing what queued work may still use */
   cc_free(&mem);
   cc_host_free(&h);
   if (rc) msc_clusters_free(out);
+  return rc;
+}
+
+extern "C" int msc_cuda_cluster_sums(msc_backend *b, bool liquid, int n_grains, msc_clusters *out,
+                                     msc_cluster_sums *sums, msc_error *err) {
+  if (!b || !out || !sums) return msc_error_set(err, "", "msc_cuda_cluster_sums: NULL argument");
+  memset(out, 0, sizeof *out);
+  memset(sums, 0, sizeof *sums);
+  out->largest = -1;
+  if (!b->two_phase) return msc_error_set(err, "", "msc_cuda_cluster_sums: no phase field (one fluid)");
+  MSC_CU(cudaSetDevice(b->device));
+  /* the pressure reads the populations in the CPU's layout, as fetch_field does */
+  if (msc_cu_canonical(b, err)) return -1;
+  cc_mem mem;
+  mem.n = 0;
+  cc_host h;
+  memset(&h, 0, sizeof h);
+  const int rc = cc_run(b, liquid, n_grains, false, out, sums, &mem, &h, err);
+  cudaStreamSynchronize(b->stream); /* before freeing what queued work may still use */
+  cc_free(&mem);
+  cc_host_free(&h);
+  if (rc) {
+    msc_clusters_free(out);
+    msc_cluster_sums_free(sums);
+  }
   return rc;
 }
 

@@ -38,6 +38,10 @@ int msc_cuda_step_breakdown(msc_backend *b, long nsteps, double ms[3], msc_error
  * Free with msc_clusters_free. */
 int msc_cuda_clusters(msc_backend *b, bool liquid, int n_grains, bool labels, msc_clusters *out,
                       msc_error *err);
+/* The backend's cluster_sums op (backend.h): msc_cuda_clusters without labels, plus the clusters' pressure
+ * sums of msc_fluid_cluster_sums computed on the device. */
+int msc_cuda_cluster_sums(msc_backend *b, bool liquid, int n_grains, msc_clusters *out,
+                          msc_cluster_sums *sums, msc_error *err);
 /* the device's solid owner map (sphere index, n_spheres + plane index, -1 fluid) into host[n] */
 int msc_cuda_fetch_owner(msc_backend *b, int32_t *host, msc_error *err);
 /* device-to-device cudaMemcpy of `bytes`, median of `reps` timed copies; *gbs counts bytes read + written */

@@ -1,6 +1,7 @@
 /* Field snapshots (the CPU's cpu_fetch_field): computed on the device into the idle population buffer (A/B)
  * or, in place, into a scratch of at most 64 MiB in chunks of cells, then copied to the host. Only snapshots
  * move fields across the bus. */
+#include "cuda/pressure.cuh"
 #include "cuda/reduce.cuh"
 
 /* cells c0 .. c1 - 1 into out[c - c0] (velocity: out[3 (c - c0) + d]) */
@@ -23,8 +24,7 @@ __global__ void field_kernel(msc_cu_view v, int which, size_t c0, size_t c1, dou
       double phi = 0, grad[3], lap;
       if (!solid) cu_cell_macro<Q, TWO>(v, c, x, y, z, &s, &phi, grad, &lap);
       if (which == MSC_FIELD_PRESSURE) {
-        const double ph = TWO ? v.phi[cu_pad(v, x, y, z)] : 1.0;
-        out[o] = s.pstar * (TWO ? v.k.rho_g + ph * v.k.drho : v.k.rho_g) / 3.0;
+        out[o] = cu_pressure<TWO>(v, s.pstar, x, y, z);
       } else {
         for (int d = 0; d < 3; d++) out[3 * o + d] = s.u[d];
       }

@@ -53,17 +53,26 @@ static uint8_t *near_solid_map(const msc_cluster_grid *g, msc_error *err) {
   return a;
 }
 
-int msc_fluid_cluster_pressures(const msc_cluster_grid *grid, const double *phi, const double *pressure,
-                                const msc_clusters *clusters, bool liquid, msc_cluster_pressure *out,
-                                msc_error *err) {
-  if (!grid || !phi || !pressure || !clusters || (!out && clusters->count > 0))
-    return msc_error_set(err, "", "msc_fluid_cluster_pressures: NULL argument");
+void msc_cluster_sums_free(msc_cluster_sums *s) {
+  if (!s) return;
+  free(s->pressure);
+  free(s->cells);
+  memset(s, 0, sizeof *s);
+}
+
+int msc_fluid_cluster_sums(const msc_cluster_grid *grid, const double *phi, const double *pressure,
+                           const msc_clusters *clusters, bool liquid, msc_cluster_sums *out, msc_error *err) {
+  if (out) memset(out, 0, sizeof *out);
+  if (!grid || !phi || !pressure || !clusters || !out)
+    return msc_error_set(err, "", "msc_fluid_cluster_sums: NULL argument");
   const int m = clusters->count;
   if (m == 0) return 0;
+  if (!clusters->label)
+    return msc_error_set(err, "", "msc_fluid_cluster_sums: a cluster table without labels");
   const size_t n = (size_t)grid->n[0] * grid->n[1] * grid->n[2];
   uint8_t *near = near_solid_map(grid, err);
-  double *sum = calloc((size_t)m * 3, sizeof *sum);
-  long *cnt = calloc((size_t)m * 3, sizeof *cnt);
+  double *sum = calloc((size_t)m * MSC_PRESSURE_TIERS, sizeof *sum);
+  long *cnt = calloc((size_t)m * MSC_PRESSURE_TIERS, sizeof *cnt);
   if (!near || !sum || !cnt) {
     free(near);
     free(sum);
@@ -73,34 +82,83 @@ int msc_fluid_cluster_pressures(const msc_cluster_grid *grid, const double *phi,
   for (size_t i = 0; i < n; i++) {
     int32_t l = clusters->label[i];
     if (l < 0) continue;
-    bool bulk = liquid ? phi[i] > MSC_BULK_LIQUID_PHI : phi[i] < MSC_BULK_GAS_PHI;
+    bool bulk = msc_bulk_phi(phi[i], liquid);
     /* tier 0: strict bulk, tier 1: bulk near solids, tier 2: any cell of the cluster */
     if (bulk && !near[i]) {
-      sum[3 * l] += pressure[i];
-      cnt[3 * l]++;
+      sum[MSC_PRESSURE_TIERS * l] += pressure[i];
+      cnt[MSC_PRESSURE_TIERS * l]++;
     }
     if (bulk) {
-      sum[3 * l + 1] += pressure[i];
-      cnt[3 * l + 1]++;
+      sum[MSC_PRESSURE_TIERS * l + 1] += pressure[i];
+      cnt[MSC_PRESSURE_TIERS * l + 1]++;
     }
-    sum[3 * l + 2] += pressure[i];
-    cnt[3 * l + 2]++;
+    sum[MSC_PRESSURE_TIERS * l + 2] += pressure[i];
+    cnt[MSC_PRESSURE_TIERS * l + 2]++;
   }
-  for (int l = 0; l < m; l++) {
+  free(near);
+  out->count = m;
+  out->pressure = sum;
+  out->cells = cnt;
+  return 0;
+}
+
+void msc_fluid_pressures_from_sums(const msc_cluster_sums *sums, msc_cluster_pressure *out) {
+  const double *sum = sums->pressure;
+  const long *cnt = sums->cells;
+  for (int l = 0; l < sums->count; l++) {
     out[l].pressure = NAN;
     out[l].cells = 0;
     out[l].rule = MSC_BULK_NONE;
-    for (int t = 0; t < 3; t++)
-      if (cnt[3 * l + t] > 0) {
-        out[l].pressure = sum[3 * l + t] / cnt[3 * l + t];
-        out[l].cells = cnt[3 * l + t];
+    for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
+      if (cnt[MSC_PRESSURE_TIERS * l + t] > 0) {
+        out[l].pressure = sum[MSC_PRESSURE_TIERS * l + t] / cnt[MSC_PRESSURE_TIERS * l + t];
+        out[l].cells = cnt[MSC_PRESSURE_TIERS * l + t];
         out[l].rule = (msc_bulk_rule)(MSC_BULK_STRICT + t);
         break;
       }
   }
-  free(near);
-  free(sum);
-  free(cnt);
+}
+
+int msc_fluid_cluster_pressures(const msc_cluster_grid *grid, const double *phi, const double *pressure,
+                                const msc_clusters *clusters, bool liquid, msc_cluster_pressure *out,
+                                msc_error *err) {
+  if (!grid || !phi || !pressure || !clusters || (!out && clusters->count > 0))
+    return msc_error_set(err, "", "msc_fluid_cluster_pressures: NULL argument");
+  msc_cluster_sums s;
+  if (msc_fluid_cluster_sums(grid, phi, pressure, clusters, liquid, &s, err)) return -1;
+  msc_fluid_pressures_from_sums(&s, out);
+  msc_cluster_sums_free(&s);
+  return 0;
+}
+
+int msc_fluid_suction_from_sums(const msc_clusters *liquid, const msc_clusters *gas,
+                                const msc_cluster_sums *liquid_sums, const msc_cluster_sums *gas_sums,
+                                double *suction_lat, msc_error *err) {
+  if (!suction_lat) return msc_error_set(err, "", "msc_fluid_suction: NULL result");
+  *suction_lat = NAN;
+  if (!liquid || !gas || liquid->count == 0 || gas->count == 0 || gas->largest < 0) return 0;
+  if (!liquid_sums || !gas_sums || liquid_sums->count != liquid->count || gas_sums->count != gas->count)
+    return msc_error_set(err, "", "msc_fluid_suction: %d/%d pressure sums for %d liquid/%d gas clusters",
+                         liquid_sums ? liquid_sums->count : -1, gas_sums ? gas_sums->count : -1,
+                         liquid->count, gas->count);
+  msc_cluster_pressure *pl = malloc((size_t)liquid->count * sizeof *pl);
+  msc_cluster_pressure *pg = malloc((size_t)gas->count * sizeof *pg);
+  if (!pl || !pg) {
+    free(pl);
+    free(pg);
+    return msc_error_set(err, "", "out of memory for cluster pressures");
+  }
+  msc_fluid_pressures_from_sums(liquid_sums, pl);
+  msc_fluid_pressures_from_sums(gas_sums, pg);
+  double p_gas = pg[gas->largest].pressure, wsum = 0.0, acc = 0.0;
+  for (int l = 0; l < liquid->count; l++) {
+    if (!isfinite(pl[l].pressure)) continue;
+    acc += liquid->volume[l] * (p_gas - pl[l].pressure);
+    wsum += liquid->volume[l];
+  }
+  if (wsum > 0.0 && isfinite(p_gas)) *suction_lat = acc / wsum;
+  free(pl);
+  free(pg);
   return 0;
 }
 
@@ -110,26 +168,13 @@ int msc_fluid_suction(const msc_cluster_grid *grid, const double *phi, const dou
   if (!suction_lat) return msc_error_set(err, "", "msc_fluid_suction: NULL result");
   *suction_lat = NAN;
   if (!liquid || !gas || liquid->count == 0 || gas->count == 0 || gas->largest < 0) return 0;
-  msc_cluster_pressure *pl = malloc((size_t)liquid->count * sizeof *pl);
-  msc_cluster_pressure *pg = malloc((size_t)gas->count * sizeof *pg);
-  if (!pl || !pg) {
-    free(pl);
-    free(pg);
-    return msc_error_set(err, "", "out of memory for cluster pressures");
-  }
-  int rc = msc_fluid_cluster_pressures(grid, phi, pressure, liquid, true, pl, err);
-  if (!rc) rc = msc_fluid_cluster_pressures(grid, phi, pressure, gas, false, pg, err);
-  if (!rc) {
-    double p_gas = pg[gas->largest].pressure, wsum = 0.0, acc = 0.0;
-    for (int l = 0; l < liquid->count; l++) {
-      if (!isfinite(pl[l].pressure)) continue;
-      acc += liquid->volume[l] * (p_gas - pl[l].pressure);
-      wsum += liquid->volume[l];
-    }
-    if (wsum > 0.0 && isfinite(p_gas)) *suction_lat = acc / wsum;
-  }
-  free(pl);
-  free(pg);
+  msc_cluster_sums ls, gs;
+  memset(&gs, 0, sizeof gs);
+  int rc = msc_fluid_cluster_sums(grid, phi, pressure, liquid, true, &ls, err);
+  if (!rc) rc = msc_fluid_cluster_sums(grid, phi, pressure, gas, false, &gs, err);
+  if (!rc) rc = msc_fluid_suction_from_sums(liquid, gas, &ls, &gs, suction_lat, err);
+  msc_cluster_sums_free(&ls);
+  msc_cluster_sums_free(&gs);
   return rc;
 }
 

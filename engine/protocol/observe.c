@@ -54,33 +54,47 @@ static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   o->regime = MSC_REGIME_DRY;
   c->have_clusters = false;
   if (!c->plan.phase_field || !o->finite) return 0;
-  if (c->ops->fetch_field(c->backend, MSC_FIELD_PHI, c->phi, err)) return -1;
-  if (c->ops->fetch_field(c->backend, MSC_FIELD_PRESSURE, c->pressure, err)) return -1;
-
-  msc_cluster_grid grid;
-  memset(&grid, 0, sizeof grid);
-  for (int a = 0; a < 3; a++) {
-    grid.n[a] = lat->n[a];
-    grid.periodic[a] = lat->boundary[a] == MSC_BOUNDARY_PERIODIC;
-  }
-  grid.solid = c->solid;
-  grid.solid_owner = c->owner;
-  grid.n_grains = c->n_grains;
   /* the clusters stay in the context until the next observation: the record's /clusters rows (io_stab) */
   msc_clusters *liquid = &c->liquid_clusters, *gas = &c->gas_clusters;
   msc_clusters_free(liquid);
   msc_clusters_free(gas);
-  if (msc_clusters_find(&grid, c->phi, true, liquid, err)) return -1;
-  if (msc_clusters_find(&grid, c->phi, false, gas, err)) {
-    msc_clusters_free(liquid);
-    return -1;
+  double suction_lat = NAN;
+  if (c->ops->cluster_sums) {
+    /* the backend labels and sums on its side: only the tables and the pressure sums cross (docs/cuda.md) */
+    msc_cluster_sums ls, gs;
+    memset(&ls, 0, sizeof ls), memset(&gs, 0, sizeof gs);
+    int rc = c->ops->cluster_sums(c->backend, true, c->n_grains, liquid, &ls, err);
+    if (!rc) rc = c->ops->cluster_sums(c->backend, false, c->n_grains, gas, &gs, err);
+    if (!rc) rc = msc_fluid_suction_from_sums(liquid, gas, &ls, &gs, &suction_lat, err);
+    msc_cluster_sums_free(&ls);
+    msc_cluster_sums_free(&gs);
+    if (rc) {
+      msc_clusters_free(liquid);
+      msc_clusters_free(gas);
+      return -1;
+    }
+  } else {
+    if (c->ops->fetch_field(c->backend, MSC_FIELD_PHI, c->phi, err)) return -1;
+    if (c->ops->fetch_field(c->backend, MSC_FIELD_PRESSURE, c->pressure, err)) return -1;
+    msc_cluster_grid grid;
+    memset(&grid, 0, sizeof grid);
+    for (int a = 0; a < 3; a++) {
+      grid.n[a] = lat->n[a];
+      grid.periodic[a] = lat->boundary[a] == MSC_BOUNDARY_PERIODIC;
+    }
+    grid.solid = c->solid;
+    grid.solid_owner = c->owner;
+    grid.n_grains = c->n_grains;
+    if (msc_clusters_find(&grid, c->phi, true, liquid, err)) return -1;
+    if (msc_clusters_find(&grid, c->phi, false, gas, err)) {
+      msc_clusters_free(liquid);
+      return -1;
+    }
+    if (msc_fluid_suction(&grid, c->phi, c->pressure, liquid, gas, &suction_lat, err)) return -1;
   }
   o->n_liquid_clusters = liquid->count;
   o->n_gas_clusters = gas->count;
   o->regime = msc_regime_classify(liquid, gas);
-  double suction_lat = NAN;
-  int rc = msc_fluid_suction(&grid, c->phi, c->pressure, liquid, gas, &suction_lat, err);
-  if (rc) return -1;
   c->have_clusters = true;
   o->suction = suction_lat * lat->pressure_scale_si;
   return 0;
@@ -110,8 +124,9 @@ int msc_run_observe(msc_run_ctx *c, msc_error *err) {
     memcpy(c->velocity_si, vel, sizeof(double) * 3 * (size_t)c->n_grains);
   }
   if (c->plan.lattice) {
-    /* moving grains: the clusters and the suction read the solid map as it is now, not as it started */
-    if (c->plan.moving_solids && msc_run_refresh_solid(c, err)) return -1;
+    /* moving grains: the host clusters and suction read the solid map as it is now, not as it started (a
+     * backend with cluster_sums reads its own) */
+    if (c->plan.moving_solids && !c->ops->cluster_sums && msc_run_refresh_solid(c, err)) return -1;
     if (observe_fluid(c, err)) return -1;
   } else {
     memset(o, 0, sizeof *o);
@@ -226,7 +241,11 @@ int msc_run_emit_snapshot(msc_run_ctx *c, msc_error *err) {
     for (size_t i = 0; i < 3 * c->cells; i++) c->velocity[i] *= c->lat.velocity_scale_si;
     snap.velocity = c->velocity;
   }
-  if (want & MSC_FIELD_SOLID) snap.solid = c->solid;
+  if (want & MSC_FIELD_SOLID) {
+    /* with cluster_sums the records leave the host's map as it last was: fetched here when grains move */
+    if (c->plan.moving_solids && c->ops->cluster_sums && msc_run_refresh_solid(c, err)) return -1;
+    snap.solid = c->solid;
+  }
   if (msc_h5_write_snapshot(c->h5, &snap, err)) return -1;
   c->cur.snapshots_written++;
   return 0;

@@ -7,7 +7,10 @@
  * is exercised) is restored on a fresh in-place GPU backend and on an A/B one (both must continue
  * bit-identically), and on the CPU backend (the blob format is shared); the in-place and A/B blobs must be
  * identical byte for byte. The moving-sphere scene re-solidifies every 11 steps, so in place every
- * set_solids meets the odd layout.
+ * set_solids meets the odd layout. After each two-phase scene the record's fluid observables (cluster
+ * tables, the clusters' mean pressures, suction, regime) from the CUDA backend's cluster_sums op, where only
+ * per-cluster values cross, are compared with the host path of engine/protocol/observe.c on the GPU's own
+ * fields ("record op=host") and on the CPU backend's ("record gpu op=cpu"): see rec_compare.
  *
  * Tolerance: 1e-10 relative to the largest magnitude of each field. Both backends evaluate every cell with
  * the same operations in the same order in double precision (the CUDA library is built with --fmad=false);
@@ -26,6 +29,7 @@
 #include <time.h>
 
 #include "meniscus/observe.h"
+#include "observe/fluid_observables.h"
 #include "scenes.h"
 
 #define TOL 1e-10
@@ -114,6 +118,153 @@ static void check_clusters(const char *name, const msc_backend_ops *ops, msc_bac
     msc_clusters_free(&c), msc_clusters_free(&g);
   }
   free(sm), free(own);
+}
+
+/* The record's fluid observables as engine/protocol/observe.c builds them: the cluster tables, the clusters'
+ * mean pressures and the suction, either on the host from fetched fields (the path of a backend without
+ * cluster_sums: the CPU's) or from the backend's cluster_sums op (the CUDA backend: only per-cluster values
+ * cross, docs/cuda.md "What crosses to the host per record"). */
+typedef struct rec_obs {
+  int have;
+  msc_clusters phase[2]; /* liquid, gas */
+  msc_cluster_pressure *pr[2];
+  double suction; /* lattice units */
+  msc_regime regime;
+} rec_obs;
+
+static void rec_free(rec_obs *r) {
+  for (int k = 0; k < 2; k++) msc_clusters_free(&r->phase[k]), free(r->pr[k]);
+  memset(r, 0, sizeof *r);
+}
+
+/* the host path from fields: msc_clusters_find, msc_fluid_suction (and the cluster pressures it averages) */
+static int rec_host(const gpu_scene *s, const double *phi, const double *p, const double *solid,
+                    const int32_t *owner, rec_obs *r) {
+  msc_error err;
+  memset(r, 0, sizeof *r);
+  const size_t n = scene_cells(s);
+  uint8_t *sm = malloc(n);
+  if (!sm) return -1;
+  for (size_t c = 0; c < n; c++) sm[c] = solid[c] != 0.0;
+  msc_cluster_grid grid;
+  memset(&grid, 0, sizeof grid);
+  for (int a = 0; a < 3; a++) {
+    grid.n[a] = s->lat.n[a];
+    grid.periodic[a] = s->lat.boundary[a] == MSC_BOUNDARY_PERIODIC;
+  }
+  grid.solid = sm;
+  grid.solid_owner = owner;
+  grid.n_grains = s->n_spheres;
+  int rc = 0;
+  for (int k = 0; !rc && k < 2; k++) {
+    rc = msc_clusters_find(&grid, phi, k == 0, &r->phase[k], &err);
+    r->pr[k] = rc ? NULL : malloc((size_t)(r->phase[k].count + 1) * sizeof *r->pr[k]);
+    if (!rc && !r->pr[k]) rc = -1;
+    if (!rc) rc = msc_fluid_cluster_pressures(&grid, phi, p, &r->phase[k], k == 0, r->pr[k], &err);
+  }
+  if (!rc) rc = msc_fluid_suction(&grid, phi, p, &r->phase[0], &r->phase[1], &r->suction, &err);
+  free(sm);
+  if (rc) {
+    fprintf(stderr, "%s: host record observables: %s\n", s->name, err.message);
+    rec_free(r);
+    return -1;
+  }
+  r->regime = msc_regime_classify(&r->phase[0], &r->phase[1]);
+  r->have = 1;
+  return 0;
+}
+
+/* observe.c's path through the backend's op */
+static int rec_op(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *s, rec_obs *r) {
+  msc_error err;
+  memset(r, 0, sizeof *r);
+  msc_cluster_sums sums[2];
+  memset(sums, 0, sizeof sums);
+  int rc = 0;
+  for (int k = 0; !rc && k < 2; k++) {
+    rc = ops->cluster_sums(b, k == 0, s->n_spheres, &r->phase[k], &sums[k], &err);
+    r->pr[k] = rc ? NULL : malloc((size_t)(r->phase[k].count + 1) * sizeof *r->pr[k]);
+    if (!rc && !r->pr[k]) rc = -1;
+    if (!rc && sums[k].count != r->phase[k].count) {
+      rc = -1;
+      snprintf(err.message, sizeof err.message, "%d sums for %d clusters", sums[k].count, r->phase[k].count);
+    }
+    if (!rc) msc_fluid_pressures_from_sums(&sums[k], r->pr[k]);
+  }
+  if (!rc)
+    rc = msc_fluid_suction_from_sums(&r->phase[0], &r->phase[1], &sums[0], &sums[1], &r->suction, &err);
+  msc_cluster_sums_free(&sums[0]), msc_cluster_sums_free(&sums[1]);
+  if (rc) {
+    fprintf(stderr, "%s: cluster_sums op: %s\n", s->name, err.message);
+    rec_free(r);
+    return -1;
+  }
+  r->regime = msc_regime_classify(&r->phase[0], &r->phase[1]);
+  r->have = 1;
+  return 0;
+}
+
+/* Record observables of the GPU (g, from the op) against the reference (c, host path): cluster counts,
+ * spans, faces, touched grains, each cluster's averaging rule and cell count, and the regime exactly; cluster
+ * volumes within TOL relative (max(1, V)); the clusters' mean pressures and the suction within TOL of the
+ * pressure scale p_scale (max |p| of the reference field: the suction is a difference of two pressures, each
+ * a mean of up to n values summed in another order, so its rounding is n eps |p|, not eps |suction|). On the
+ * same fields only the summation order differs (at most n eps ~ 1e-11 of p for the 5e4 cells of these
+ * scenes); across backends also the fields' own differences (~1e-13, the pressure rows). */
+static void rec_compare(const char *name, const char *what, const rec_obs *g, const rec_obs *c,
+                        double p_scale) {
+  if (!g->have || !c->have) {
+    printf("%-24s record %-13s FAIL: not computed\n", name, what);
+    failures++;
+    return;
+  }
+  for (int k = 0; k < 2; k++) {
+    const msc_clusters *gc = &g->phase[k], *cc = &c->phase[k];
+    const char *bad = NULL;
+    double dv = 0, dp = 0;
+    if (gc->count != cc->count) bad = "count";
+    for (int l = 0; !bad && l < cc->count; l++) {
+      dv = fmax(dv, fabs(gc->volume[l] - cc->volume[l]) / fmax(1.0, cc->volume[l]));
+      const double d = fabs(g->pr[k][l].pressure - c->pr[k][l].pressure);
+      if (isfinite(c->pr[k][l].pressure) || isfinite(g->pr[k][l].pressure))
+        dp = fmax(dp, isfinite(d) ? d : INFINITY);
+      if (!(dv <= TOL))
+        bad = "volume";
+      else if (gc->spans[l] != cc->spans[l] || gc->touches_boundary[l] != cc->touches_boundary[l])
+        bad = "spans/faces";
+      else if (gc->n_grains_touched[l] != cc->n_grains_touched[l])
+        bad = "grains touched";
+      else if (g->pr[k][l].rule != c->pr[k][l].rule || g->pr[k][l].cells != c->pr[k][l].cells)
+        bad = "pressure rule/cells";
+      else if (!(dp <= TOL * p_scale))
+        bad = "cluster pressure";
+    }
+    for (int m = 0; !bad && m < (cc->count ? cc->grains_offset[cc->count] : 0); m++)
+      if (gc->grains[m] != cc->grains[m]) bad = "grain lists";
+    if (!bad && gc->largest != cc->largest &&
+        !(gc->largest >= 0 && cc->largest >= 0 &&
+          fabs(cc->volume[gc->largest] - cc->volume[cc->largest]) <=
+              TOL * fmax(1.0, cc->volume[cc->largest])))
+      bad = "largest";
+    if (bad) failures++;
+    printf("%-24s record %-13s %-6s cpu %4d gpu %4d  max dvol %.1e  max dp/p %.1e  tol %.0e  %s%s\n", name,
+           what, k == 0 ? "liquid" : "gas", cc->count, gc->count, dv, p_scale > 0 ? dp / p_scale : dp, TOL,
+           bad ? "FAIL: " : "ok", bad ? bad : "");
+  }
+  const double ds = fabs(g->suction - c->suction);
+  const int both_nan = isnan(g->suction) && isnan(c->suction);
+  const int ok = g->regime == c->regime && (both_nan || ds <= TOL * p_scale);
+  if (!ok) failures++;
+  printf("%-24s record %-13s suction cpu %.15e gpu %.15e  |d|/p %.1e  tol %.0e  regime %s/%s  %s\n", name,
+         what, c->suction, g->suction, both_nan ? 0.0 : ds / (p_scale > 0 ? p_scale : 1.0), TOL,
+         msc_regime_name(c->regime), msc_regime_name(g->regime),
+         ok ? "ok" : (g->regime != c->regime ? "FAIL: regime" : "FAIL: suction"));
+}
+
+static double max_abs(const double *v, size_t n) {
+  double m = 0;
+  for (size_t i = 0; i < n; i++) m = fmax(m, fabs(v[i]));
+  return m;
 }
 
 /* a periodic random field: 12 low modes, thresholded at `level` (0: two interwoven phases that wrap the box;
@@ -234,11 +385,14 @@ typedef struct run_out {
   double *force; /* 18 per sphere: force, pressure part, viscous part, torque, coupling force and torque */
   double applied[2];
   double seconds;
-  int ccl; /* in: also compare the device clusters with the CPU flood fill (GPU runs) */
+  int ccl;        /* in: also compare the device clusters with the CPU flood fill (GPU runs) */
+  int32_t *owner; /* GPU runs with ccl: the device's owner map (the reference's grains, same solid map) */
+  rec_obs rec;    /* GPU runs with ccl: the record observables from the backend's cluster_sums op */
 } run_out;
 
 static void run_free(run_out *o) {
-  free(o->phi), free(o->p), free(o->u), free(o->solid), free(o->force);
+  free(o->phi), free(o->p), free(o->u), free(o->solid), free(o->force), free(o->owner);
+  rec_free(&o->rec);
   memset(o, 0, sizeof *o);
 }
 
@@ -259,8 +413,24 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   TRY(ops->fetch_field(b, MSC_FIELD_PRESSURE, o->p, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_VELOCITY, o->u, &err));
   TRY(ops->fetch_field(b, MSC_FIELD_SOLID, o->solid, &err));
-  if (o->ccl && s->plan.phase_field && ops != &msc_backend_cpu)
+  if (o->ccl && s->plan.phase_field && ops != &msc_backend_cpu) {
     check_clusters(s->name, ops, b, s, o->phi, o->solid);
+    /* the record through the op, against the host path on this GPU's own fields */
+    o->owner = malloc(n * sizeof *o->owner);
+    rec_obs host;
+    memset(&host, 0, sizeof host);
+    if (!ops->cluster_sums) {
+      printf("%-24s record %-13s FAIL: the backend has no cluster_sums op\n", s->name, "op=host");
+      failures++;
+    } else if (!o->owner || msc_cuda_fetch_owner(b, o->owner, &err) ||
+               rec_host(s, o->phi, o->p, o->solid, o->owner, &host) || rec_op(ops, b, s, &o->rec)) {
+      printf("%-24s record %-13s FAIL: an error (above)\n", s->name, "op=host");
+      failures++;
+    } else {
+      rec_compare(s->name, "op=host", &o->rec, &host, max_abs(o->p, n));
+    }
+    rec_free(&host);
+  }
   double *f = calloc((size_t)(ns ? ns : 1) * 18, sizeof(double));
   if (!f) return -1;
   msc_reduction r;
@@ -446,6 +616,18 @@ int main(int argc, char **argv) {
       printf("%-24s %6ld %9.2f %9.2f (in place) %9.2f (A/B)\n", s.name, s.steps, c.seconds, g.seconds,
              ab.seconds);
       compare(&s, "", &g, &c, TOL);
+      if (s.plan.phase_field && g.rec.have && g.owner) {
+        /* the CUDA record (op) against the CPU backend's (host path; the grains of the GPU's owner map, the
+         * solid maps being equal: "solid map" row) */
+        rec_obs cr;
+        if (rec_host(&s, c.phi, c.p, c.solid, g.owner, &cr)) {
+          printf("%-24s record %-13s FAIL: an error (above)\n", s.name, "gpu op=cpu");
+          failures++;
+        } else {
+          rec_compare(s.name, "gpu op=cpu", &g.rec, &cr, max_abs(c.p, scene_cells(&s)));
+        }
+        rec_free(&cr);
+      }
       compare(&s, " a/b", &ab, &c, TOL);
       compare(&s, " inplace=a/b", &g, &ab, 0.0); /* the same arithmetic: bit for bit */
       if (ckpt) {

@@ -68,7 +68,7 @@ check daemon 150 bash "$root/tests/gpu/daemon_check.sh" "$b" "$root"
 # one hardware profile of the sweep with fixed grains (128^3): memory throughput, occupancy, stalls
 if command -v ncu >/dev/null && [ -x "$b/gpu_bench" ]; then
   # --clock-control none: the card's clocks stay as they are
-  check ncu 60 ncu --clock-control none --kernel-name regex:'sweep_kernel' --launch-skip 60 --launch-count 1 \
+  check ncu 60 ncu --clock-control none --kernel-name regex:'sweep' --launch-skip 60 --launch-count 1 \
     --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy --section WarpStateStats \
     --section LaunchStats "$b/gpu_bench" --sizes 128 --grains 3000 --no-variants --only-grains
 fi
@@ -86,7 +86,8 @@ done
 [ -f "$out/bench.txt" ] && grep -E '^ *(128|256|512|640)\^3' "$out/bench.txt"
 if [ -f "$out/equivalence.txt" ]; then
   # the parts of issue 8 (session 3): each line ends in ok or FAIL
-  for what in "inplace=a/b" "a/b " "checkpoint at step" "gpu>gpu a/b" "clusters"; do
+  for what in "inplace=a/b" "a/b " "checkpoint at step" "gpu>gpu a/b" "clusters" "record op=host" \
+    "record gpu op=cpu"; do
     printf '%-22s ok %4d  FAIL %4d\n' "$what" "$(grep -F "$what" "$out/equivalence.txt" | grep -c ' ok')" \
       "$(grep -F "$what" "$out/equivalence.txt" | grep -c 'FAIL')"
   done
