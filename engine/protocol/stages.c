@@ -381,6 +381,24 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
             "moves at capillary number %.3g > %.3g (residual %.3g, tolerance %.3g; raise max_steps, or "
             "check the stability report)",
             st->name, c->cur.segment_steps, ca, MSC_EQUILIBRIUM_CA_MAX, c->cur.residual, tol);
+      if (!volume_in) /* the stage's limit came before the last piece of its volume change */
+        return msc_error_set(
+            err, "",
+            "stage '%s' did not reach equilibrium within %ld steps: %.3g cells of its volume change were "
+            "still to be applied (in pieces %d steps apart; raise max_steps)",
+            st->name, c->cur.segment_steps, c->cur.volume_pending_lat, MSC_VOLUME_PIECE_STEPS);
+      if (walls_withdrawing(c, st))
+        return msc_error_set(
+            err, "",
+            "stage '%s' did not reach equilibrium within %ld steps: its walls were still being "
+            "withdrawn (raise max_steps)",
+            st->name, c->cur.segment_steps);
+      if (c->cur.residual < tol) /* calm in the last window, but not yet for MSC_CALM_WINDOWS in a row */
+        return msc_error_set(
+            err, "",
+            "stage '%s' did not reach equilibrium within %ld steps: the residual %.3g fell below the "
+            "tolerance %.3g only in its last window (%d calm windows in a row needed; raise max_steps)",
+            st->name, c->cur.segment_steps, c->cur.residual, tol, MSC_CALM_WINDOWS);
       return msc_error_set(
           err, "",
           "stage '%s' did not reach equilibrium within %ld steps: residual %.3g > tolerance %.3g "
