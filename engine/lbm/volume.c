@@ -12,6 +12,7 @@
 #include "lbm/lattice.h"
 #include "lbm/subdomain.h"
 #include "lbm/volume_mask.h"
+#include "observe/dilate.h"
 
 int msc_lbm_change_volume(msc_lbm *b, double dvolume, double *applied, msc_error *err) {
   if (!b->two_phase)
@@ -31,8 +32,7 @@ int msc_lbm_change_volume(msc_lbm *b, double dvolume, double *applied, msc_error
   bool periodic[3];
   for (int d = 0; d < 3; d++) periodic[d] = b->lat.boundary[d] == MSC_BOUNDARY_PERIODIC;
   msc_lbm_interface_flags(b, 0, b->nz, flags);
-  msc_volume_mask_dilate(flags, tmp, dims, periodic, msc_volume_mask_radius(b->lat.width_lat), 0, b->nz,
-                         mask);
+  msc_dilate_chebyshev(flags, tmp, dims, periodic, msc_volume_mask_radius(b->lat.width_lat), 0, b->nz, mask);
   free(flags);
   free(tmp);
   /* the z-range sums of lbm/subdomain.c over the whole lattice: the same loops, in the same order, that a

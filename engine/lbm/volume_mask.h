@@ -30,11 +30,7 @@ struct msc_backend;
  * not count; on a periodic axis the neighbour wraps. */
 void msc_lbm_interface_flags(const struct msc_backend *b, int z_lo, int z_hi, uint8_t *flags);
 
-/* Chebyshev dilation by r cells of the flags of a whole lattice n[0] x n[1] x n[2] ([z][y][x]): wraps on
- * periodic axes, clips on the others. flags is overwritten (dilated along x and y), tmp holds n[0] n[1] n[2]
- * bytes of scratch; mask receives planes [z_lo, z_hi). Returns the number of masked cells. */
-size_t msc_volume_mask_dilate(uint8_t *flags, uint8_t *tmp, const int n[3], const bool periodic[3], int r,
-                              int z_lo, int z_hi, uint8_t *mask);
+/* The mask itself is the dilation of these flags by msc_volume_mask_radius: observe/dilate.h. */
 
 #ifdef __cplusplus
 }

@@ -26,6 +26,7 @@
 
 #include "lbm/subdomain.h"
 #include "lbm/volume_mask.h"
+#include "observe/dilate.h"
 #include "meniscus/dem.h"
 #include "meniscus/mpi_collect.h"
 
@@ -708,7 +709,7 @@ static int mpi_volume_mask(mpi_backend *m, uint8_t **mask_out, msc_error *err) {
   const int dims[3] = {m->nx, m->ny, m->nz_global};
   bool periodic[3];
   for (int d = 0; d < 3; d++) periodic[d] = m->glat.boundary[d] == MSC_BOUNDARY_PERIODIC;
-  msc_volume_mask_dilate(all, tmp, dims, periodic, msc_volume_mask_radius(m->glat.width_lat), m->lo, m->hi,
+  msc_dilate_chebyshev(all, tmp, dims, periodic, msc_volume_mask_radius(m->glat.width_lat), m->lo, m->hi,
                          mask);
   free(all);
   free(tmp);

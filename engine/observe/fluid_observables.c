@@ -7,50 +7,27 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* 1 where a solid cell lies within the clearance (Chebyshev distance) of the cell: separable dilation of the
- * solid map, one axis at a time, periodic where the grid is. */
+#include "observe/dilate.h"
+
+/* 1 where a solid cell lies within the clearance (Chebyshev distance) of the cell, periodic where the grid is
+ */
 static uint8_t *near_solid_map(const msc_cluster_grid *g, msc_error *err) {
-  const int nx = g->n[0], ny = g->n[1], nz = g->n[2];
-  const size_t n = (size_t)nx * ny * nz;
-  uint8_t *a = calloc(n, 1), *b = calloc(n, 1);
-  if (!a || !b) {
-    free(a);
-    free(b);
+  const size_t n = (size_t)g->n[0] * g->n[1] * g->n[2];
+  uint8_t *near = calloc(n, 1), *flags = calloc(n, 1), *tmp = malloc(n);
+  if (!near || !flags || !tmp) {
+    free(near);
+    free(flags);
+    free(tmp);
     msc_error_set(err, "", "out of memory for the near-solid map (%zu cells)", n);
     return NULL;
   }
-  if (!g->solid) {
-    free(b);
-    return a;
+  if (g->solid) {
+    for (size_t i = 0; i < n; i++) flags[i] = g->solid[i] != 0;
+    msc_dilate_chebyshev(flags, tmp, g->n, g->periodic, MSC_BULK_SOLID_CLEARANCE, 0, g->n[2], near);
   }
-  memcpy(a, g->solid, n);
-  for (size_t i = 0; i < n; i++) a[i] = a[i] != 0;
-  const int r = MSC_BULK_SOLID_CLEARANCE;
-  const int dims[3] = {nx, ny, nz};
-  const size_t stride[3] = {1, (size_t)nx, (size_t)nx * ny};
-  for (int axis = 0; axis < 3; axis++) {
-    memset(b, 0, n);
-    for (int z = 0; z < nz; z++)
-      for (int y = 0; y < ny; y++)
-        for (int x = 0; x < nx; x++) {
-          size_t i = ((size_t)z * ny + y) * nx + x;
-          if (!a[i]) continue;
-          int c[3] = {x, y, z};
-          for (int d = -r; d <= r; d++) {
-            int cc = c[axis] + d;
-            if (cc < 0 || cc >= dims[axis]) {
-              if (!g->periodic[axis]) continue;
-              cc = (cc + dims[axis]) % dims[axis];
-            }
-            b[i + ((ptrdiff_t)cc - c[axis]) * (ptrdiff_t)stride[axis]] = 1;
-          }
-        }
-    uint8_t *t = a;
-    a = b;
-    b = t;
-  }
-  free(b);
-  return a;
+  free(flags);
+  free(tmp);
+  return near;
 }
 
 void msc_cluster_sums_free(msc_cluster_sums *s) {

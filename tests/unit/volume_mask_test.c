@@ -14,6 +14,7 @@
 #include "check.h"
 #include "lbm/volume_mask.h"
 #include "lbm_setup.h"
+#include "observe/dilate.h"
 
 static int brute_check(unsigned seed) {
   int failures = 0;
@@ -29,7 +30,7 @@ static int brute_check(unsigned seed) {
       seed = seed * 1103515245u + 12345u;
       orig[c] = flags[c] = ((seed >> 16) % 23) == 0;
     }
-    const size_t count = msc_volume_mask_dilate(flags, tmp, n, periodic, r, 0, n[2], mask);
+    const size_t count = msc_dilate_chebyshev(flags, tmp, n, periodic, r, 0, n[2], mask);
     size_t want_count = 0, wrong = 0;
     for (int z = 0; z < n[2]; z++)
       for (int y = 0; y < n[1]; y++)
