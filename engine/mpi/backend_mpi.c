@@ -26,9 +26,9 @@
 
 #include "lbm/subdomain.h"
 #include "lbm/volume_mask.h"
-#include "observe/dilate.h"
 #include "meniscus/dem.h"
 #include "meniscus/mpi_collect.h"
+#include "observe/dilate.h"
 
 /* planes of the interior updated between two polls of the messages in flight */
 #define MSC_MPI_CHUNK_PLANES 4
@@ -710,7 +710,7 @@ static int mpi_volume_mask(mpi_backend *m, uint8_t **mask_out, msc_error *err) {
   bool periodic[3];
   for (int d = 0; d < 3; d++) periodic[d] = m->glat.boundary[d] == MSC_BOUNDARY_PERIODIC;
   msc_dilate_chebyshev(all, tmp, dims, periodic, msc_volume_mask_radius(m->glat.width_lat), m->lo, m->hi,
-                         mask);
+                       mask);
   free(all);
   free(tmp);
   *mask_out = mask;
