@@ -15,7 +15,10 @@ export MENISCUS_MPIRUN=$MSC_MPIEXEC MENISCUS_MPIRUN_ARGS=$MSC_MPIEXEC_EXTRA MENI
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["ranks"] = 2
-s["protocol"][-1]["steps"] = 240  # 420 steps, 43 records: a short run on a shared 2-core box
+# 1680 steps, 169 records: about 6 s on an idle 2-core box, so the daemon stop (about 1 s in, once the first
+# generation of checkpoints exists) lands while the job runs; with 240 steps (1.4 s) an idle CI machine
+# finished the job before the stop reached it
+s["protocol"][-1]["steps"] = 1500
 json.dump(s, open(sys.argv[2], "w"))
 PY
 
