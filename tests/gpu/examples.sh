@@ -13,13 +13,16 @@ mkdir -p "$out"
 names=("$@")
 [ ${#names[@]} -gt 0 ] || names=(triplet-merge-theta20 triplet-merge-theta40 triplet-merge triplet-cycle)
 # MSC_EXAMPLE_PARALLEL=1 runs them side by side (each is ~1 M cells, far from filling a GPU; the host-side
-# records run on their own cores), so a short device call holds all four
+# records run on their own cores), so a short device call holds all four. MSC_EXAMPLE_FORCE=link runs them with
+# numerics.interface_force "link" (docs/stability.md Owed 14: the growing speed of the default force)
 one() {
   local name=$1
-  python3 - "$root/api/examples/$name.json" "$out/$name.json" <<'PYEOF'
+  python3 - "$root/api/examples/$name.json" "$out/$name.json" "${MSC_EXAMPLE_FORCE:-}" <<'PYEOF'
 import json, sys
 s = json.load(open(sys.argv[1]))
 s.setdefault("record", {}).pop("snapshots", None)
+if sys.argv[3]:
+    s.setdefault("numerics", {})["interface_force"] = sys.argv[3]
 json.dump(s, open(sys.argv[2], "w"), indent=1)
 PYEOF
   t0=$SECONDS
