@@ -187,8 +187,8 @@ static void remove_scratch(const char *dir) {
     char path[4096];
     while ((e = readdir(d)) != NULL) {
       if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
-      snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-      unlink(path);
+      const int len = snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+      if (len > 0 && (size_t)len < sizeof path) unlink(path);
     }
     closedir(d);
   }
