@@ -3,10 +3,10 @@
 #   tests/gpu/run.sh [BUNDLE_DIR]
 # BUNDLE_DIR (default .gpu) holds the programs made by /work/shared/tools/gpu-bundle from a CUDA build
 # (gpu_cpu_equivalence, gpu_sanity, gpu_bench, and optionally physics_bridge_doublet, physics_bridge_triplet,
-# meniscusd, with their libraries); without it the script builds them (cmake + nvcc must be there). Writes logs and
+# lbm_sphere_drop, meniscusd, with their libraries); without it the script builds them (cmake + nvcc must be there). Writes logs and
 # RESULTS-gpu.md under $OUT (default $TMPDIR/meniscus-gpu-out), prints a table and exits non-zero when any
 # check fails (a skip on a GPU machine counts as a failure).
-#   MSC_GPU_STEPS  which checks, default "equivalence bench sanity doublet triplet daemon ncu" (also:
+#   MSC_GPU_STEPS  which checks, default "equivalence bench sanity doublet triplet sphere_drop_r24 daemon ncu" (also:
 #                  doublet_cpu triplet_cpu)
 #   MSC_BENCH_ARGS extra arguments of gpu_bench
 # Each check runs under a time limit (seconds, below) so that the whole script fits one device call.
@@ -15,7 +15,7 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 bundle=${1:-$root/.gpu}
 out=${OUT:-${TMPDIR:-/tmp}/meniscus-gpu-out}
 commit=${MSC_COMMIT:-$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)}
-steps=${MSC_GPU_STEPS:-equivalence bench sanity doublet triplet daemon ncu}
+steps=${MSC_GPU_STEPS:-equivalence bench sanity doublet triplet sphere_drop_r24 daemon ncu}
 mkdir -p "$out"
 if [ ! -x "$bundle/bin/gpu_bench" ]; then
   echo "no bundle in $bundle: building"
@@ -59,6 +59,10 @@ check sanity 60 "$b/gpu_sanity"
 # the physics tests' own pass criteria on the GPU (bridge_sim.c: BRIDGE_BACKEND=cuda)
 BRIDGE_BACKEND=cuda check doublet 90 "$b/physics_bridge_doublet"
 BRIDGE_BACKEND=cuda check triplet 200 "$b/physics_bridge_triplet"
+# issue 3 item 4 at a resolution where the 150 deg drop's contact circle exceeds W (R_s = R_d = 24 cells; the
+# CI's R = 8 keeps 150 deg as known_defect lbm_sphere_drop_150): 30, 90, 150 deg within +-4 deg (measured
+# 2026-12-22 on an H200: 31.19, 88.90, 148.81 deg, 15-18 s each)
+SPHERE_BACKEND=cuda check sphere_drop_r24 120 "$b/lbm_sphere_drop" 60000 1000 0 2 0 24 12
 # the same two on the machine's CPU cores (informative: both outputs side by side, CPU = GPU is checked at the
 # backend level by equivalence; the equilibrations stop on convergence tests, so step counts may differ)
 check doublet_cpu 120 "$b/physics_bridge_doublet"
