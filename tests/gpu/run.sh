@@ -3,9 +3,9 @@
 #   tests/gpu/run.sh [BUNDLE_DIR]
 # BUNDLE_DIR (default .gpu) holds the programs made by /work/shared/tools/gpu-bundle from a CUDA build
 # (gpu_cpu_equivalence, gpu_sanity, gpu_bench, and optionally physics_bridge_doublet, physics_bridge_triplet,
-# lbm_sphere_drop, meniscusd, with their libraries); without it the script builds them (cmake + nvcc must be there). Writes logs and
-# RESULTS-gpu.md under $OUT (default $TMPDIR/meniscus-gpu-out), prints a table and exits non-zero when any
-# check fails (a skip on a GPU machine counts as a failure).
+# lbm_sphere_drop, meniscusd, with their libraries); without it the script builds them (cmake + nvcc must be
+# there). Writes logs and RESULTS-gpu.md under $OUT (default $TMPDIR/meniscus-gpu-out), prints a table and
+# exits non-zero when any check fails (a skip on a GPU machine counts as a failure).
 #   MSC_GPU_STEPS  which checks, default "equivalence bench sanity doublet triplet sphere_drop_r24 daemon ncu" (also:
 #                  doublet_cpu triplet_cpu)
 #   MSC_BENCH_ARGS extra arguments of gpu_bench
