@@ -46,7 +46,7 @@ static int write_blob(hid_t file, const char *name, const void *data, size_t siz
   return rc;
 }
 
-static int fsync_path(const char *path, int flags) {
+int msc_fsync_path(const char *path, int flags) {
   int fd = open(path, flags);
   if (fd < 0) return -1;
   int rc = fsync(fd);
@@ -90,10 +90,11 @@ int msc_checkpoint_write(const char *path, const msc_checkpoint *ck, msc_error *
   quiet_on(&q);
   int rc = write_file(tmp, ck, err);
   quiet_off(&q);
-  if (!rc && fsync_path(tmp, O_RDONLY)) rc = msc_error_set(err, "", "checkpoint %s: fsync failed", tmp);
+  if (!rc && msc_fsync_path(tmp, O_RDONLY)) rc = msc_error_set(err, "", "checkpoint %s: fsync failed", tmp);
   if (!rc && rename(tmp, path))
     rc = msc_error_set(err, "", "checkpoint: renaming %s to %s failed", tmp, path);
-  if (!rc) fsync_path(dirname(dir), O_RDONLY | O_DIRECTORY); /* best effort: the rename is already visible */
+  if (!rc)
+    msc_fsync_path(dirname(dir), O_RDONLY | O_DIRECTORY); /* best effort: the rename is already visible */
   if (rc) unlink(tmp);
   free(tmp);
   free(dir);

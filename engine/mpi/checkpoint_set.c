@@ -9,6 +9,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "meniscus/h5io.h"
+
 static const unsigned char hdf5_signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
 
 /* The next line of text[*pos..len) into line (cut to n - 1 bytes); false at the end. */
@@ -109,14 +111,6 @@ void msc_ckset_generation_file(const char *path, long gen, int rank, char *out, 
     snprintf(out, n, "%s.g%ld.rank%d", path, gen, rank);
 }
 
-static int fsync_path(const char *path, int flags) {
-  int fd = open(path, flags);
-  if (fd < 0) return -1;
-  int rc = fsync(fd);
-  close(fd);
-  return rc;
-}
-
 int msc_ckset_write(const char *path, int ranks, long gen, long step, msc_error *err) {
   char tmp[4200], file[4200], dir[4096];
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
@@ -141,6 +135,6 @@ int msc_ckset_write(const char *path, int ranks, long gen, long step, msc_error 
     return msc_error_set(err, "", "checkpoint set %s: renaming %s failed: %s", path, tmp, strerror(e));
   }
   folder_of(path, dir, sizeof dir);
-  fsync_path(dir[0] ? dir : ".", O_RDONLY | O_DIRECTORY); /* best effort: the rename is already visible */
+  msc_fsync_path(dir[0] ? dir : ".", O_RDONLY | O_DIRECTORY); /* best effort: the rename is already visible */
   return 0;
 }

@@ -66,6 +66,9 @@ int msc_h5_close(msc_h5_writer *w, msc_error *err);
 int msc_h5_sidecar_path(const char *h5path, char *out, size_t size);
 
 /* ---- checkpoints: a separate HDF5 file, written to path.tmp then renamed ---- */
+/* fsync of a file or folder opened with flags (O_RDONLY, | O_DIRECTORY): what makes a rename durable; -1 on
+ * failure (errno set). Also used by the MPI checkpoint sets' manifest (engine/mpi/checkpoint_set.c). */
+int msc_fsync_path(const char *path, int flags);
 typedef struct msc_checkpoint {
   const void *lattice_state;
   size_t lattice_size; /* backend save_state blob */
