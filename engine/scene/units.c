@@ -32,6 +32,13 @@ static const double cs_lat = 0.57735026918962576;
  * lies 5 to 60 % above every measurement. */
 #define MSC_SPURIOUS_COEFF 0.035
 #define MSC_INERTIAL_MARGIN 1.25
+/* The standard interface force F_p + F_mu has a slowly growing mode at grains of R < 10 cells (docs/stability.md,
+ * Owed 14; equilibrated doublet bridge, 10^5 steps after equilibrium, H100, 2026-12-25): at R = 5 cells the
+ * largest speed stays flat for 4e4 steps, then grows (x1.13 by 5e4, x6 by 1e5) and the grain force drifts +65 %;
+ * at R = 10 and 20 cells, and with the link force at R = 5, speed and force stay flat (drift <= 0.13 %). Fixed
+ * run/hold steps beyond the onset are refused there; equilibrating stages end on their own residual. */
+#define MSC_STANDARD_FORCE_RADIUS_CELLS 10.0
+#define MSC_STANDARD_FORCE_HOLD_STEPS_MAX 40000.0
 
 /* Surface gaps (grain-grain with periodic images, grain-domain wall, grain-scene wall), in cells: *all_min
  * the smallest (negative for an overlap), *open_min the smallest that is not an overlap (>=
@@ -137,6 +144,21 @@ static double solid_speed_max(const msc_scene *s) {
     u = fmax(u, sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
   }
   return u;
+}
+
+/* Steps of the protocol's fixed-length stages (run, hold: steps or duration); the other stages end on their
+ * own equilibrium test. */
+static double hold_steps(const msc_scene *s, double dt_si) {
+  double total = 0;
+  for (int i = 0; i < s->n_stages; i++) {
+    const msc_stage *st = &s->stages[i];
+    if (st->kind != MSC_STAGE_RUN && st->kind != MSC_STAGE_HOLD) continue;
+    if (st->steps > 0)
+      total += (double)st->steps;
+    else if (!isnan(st->duration) && dt_si > 0)
+      total += ceil(st->duration / dt_si);
+  }
+  return total;
 }
 
 int msc_units_derive(const msc_scene *scene, msc_lattice_params *lat, msc_stability *report, msc_error *err) {
@@ -322,6 +344,13 @@ int msc_units_derive(const msc_scene *scene, msc_lattice_params *lat, msc_stabil
   if (isfinite(r_cells))
     msc_stability_add(report, have_grains ? "radius_min_cells" : "droplet_radius_min_cells", r_cells,
                       ">=", MSC_RADIUS_CELLS_MIN, "cells per smallest radius");
+  if (scene->n_fluids == 2 && have_grains && !nu->link_force && r_cells < MSC_STANDARD_FORCE_RADIUS_CELLS) {
+    const double hold = hold_steps(scene, lat->dt_si);
+    if (hold > 0)
+      msc_stability_add(report, "hold_steps_standard_force", hold, "<=", MSC_STANDARD_FORCE_HOLD_STEPS_MAX,
+                        "fixed run/hold steps with interface_force standard at R < 10 cells (growing mode, "
+                        "stability Owed 14): use \"link\" or >= 10 cells per radius");
+  }
   double gap_all = INFINITY, gap_open = INFINITY, gap_small = INFINITY;
   gap_cells(scene, dx, &gap_all, &gap_open, &gap_small);
   /* a surface gap (not an overlap) below one cell next to a grain of fewer than MSC_GAP_RADIUS_CELLS cells,
