@@ -32,11 +32,12 @@ static const double cs_lat = 0.57735026918962576;
  * lies 5 to 60 % above every measurement. */
 #define MSC_SPURIOUS_COEFF 0.035
 #define MSC_INERTIAL_MARGIN 1.25
-/* The standard interface force F_p + F_mu has a slowly growing mode at grains of R < 10 cells (docs/stability.md,
- * Owed 14; equilibrated doublet bridge, 10^5 steps after equilibrium, H100, 2026-12-25): at R = 5 cells the
- * largest speed stays flat for 4e4 steps, then grows (x1.13 by 5e4, x6 by 1e5) and the grain force drifts +65 %;
- * at R = 10 and 20 cells, and with the link force at R = 5, speed and force stay flat (drift <= 0.13 %). Fixed
- * run/hold steps beyond the onset are refused there; equilibrating stages end on their own residual. */
+/* The standard interface force F_p + F_mu has a slowly growing mode at grains of R < 10 cells
+ * (docs/stability.md, Owed 14; equilibrated doublet bridge, 10^5 steps after equilibrium, H100, 2026-12-25):
+ * at R = 5 cells the largest speed stays flat for 4e4 steps, then grows (x1.13 by 5e4, x6 by 1e5) and the
+ * grain force drifts +65 %; at R = 10 and 20 cells, and with the link force at R = 5, speed and force stay
+ * flat (drift <= 0.13 %). Fixed run/hold steps beyond the onset are refused there; equilibrating stages end
+ * on their own residual. */
 #define MSC_STANDARD_FORCE_RADIUS_CELLS 10.0
 #define MSC_STANDARD_FORCE_HOLD_STEPS_MAX 40000.0
 
