@@ -193,6 +193,16 @@ int main(int argc, char **argv) {
   const char *md = NULL, *commit = "unknown";
   int sizes[4] = {128, 256, 512, 0}, nsizes = 3, grains = 3000, variants = 1, only_grains = 0;
   for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      printf("usage: gpu_bench [--markdown FILE] [--commit ID] [--sizes 128,256,512] [--grains 3000]\n"
+             "                 [--no-variants] [--only-grains]\n"
+             "GLUPS of the CUDA two-phase step at each size, without and with fixed grains (--only-grains: "
+             "with\n"
+             "grains only), against the card's copy bandwidth measured in the same run; --no-variants leaves "
+             "out\n"
+             "the A/B, 128 x 1, link-force and 640^3 rows; --markdown appends the table to FILE.\n");
+      return 0;
+    }
     if (!strcmp(argv[i], "--markdown") && i + 1 < argc)
       md = argv[++i];
     else if (!strcmp(argv[i], "--commit") && i + 1 < argc)

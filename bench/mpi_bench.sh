@@ -6,6 +6,7 @@
 # after the first; the halo is what `meniscus validate` plans for the spec with "ranks": N (the bytes a rank
 # receives per step, equal to what the backend sends: tests/mpi/backend_test.c). Prints one table row per
 # rank count.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -euo pipefail
 build=$1
 spec=${2:-$(dirname "$0")/mpi_bench.json}

@@ -5,6 +5,7 @@
 # on a machine with h5py: unpack each device's archives into one folder, then
 #   /usr/bin/python3 bench/error_vs_time --measure DIR_CUDA/runs.json,DIR_CPU/runs.json
 #   tests/gpu/accuracy.sh [BUNDLE_DIR]
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 bundle=${1:-$root/.gpu}

@@ -3,6 +3,7 @@
 # cuda worker per device, list the card in /v1/devices, and run a job that asks for device "cuda" (the demo
 # doublet, api/examples/demo.json) to success on cuda:0. Exits non-zero on any failure.
 #   tests/gpu/daemon_check.sh BUNDLE_BIN REPO_ROOT
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -uo pipefail
 bin=$1
 root=$2

@@ -4,6 +4,7 @@
 # from the device machine ($OUT/<name>.h5, series and stage ends); read them with
 #   /usr/bin/python3 bench/triplet_report.py DIR
 #   tests/gpu/examples.sh [BUNDLE_DIR] [EXAMPLE ...]
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 bundle=${1:-$root/.gpu}

@@ -10,6 +10,7 @@
 #                  doublet_cpu triplet_cpu)
 #   MSC_BENCH_ARGS extra arguments of gpu_bench
 # Each check runs under a time limit (seconds, below) so that the whole script fits one device call.
+case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 bundle=${1:-$root/.gpu}
