@@ -445,6 +445,7 @@ static const msc_backend_ops cuda_ops = {
     "cuda",    cu_create,      cu_set_solids, cu_init_fields, cu_step,    cu_change_volume,
     cu_reduce, cu_fetch_field, cu_save_state, cu_load_state,  cu_destroy, msc_cuda_cluster_sums,
     NULL, /* attach_dem: the DEM runs whole in this process */
+    NULL, /* share_root: one process holds the record */
 };
 
 extern "C" const msc_backend_ops *msc_backend_cuda(void) {

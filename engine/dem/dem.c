@@ -70,6 +70,7 @@ void msc_dem_destroy(msc_dem *d) {
   free(d->sync_recv);
   free(d->sync_counts);
   free(d->sync_displs);
+  free(d->x_prev);
   free(d);
 }
 
@@ -982,6 +983,7 @@ static int gather_parts(msc_dem *d, size_t grain_bytes, bool pairs, size_t n, ms
     total += b;
   }
   if (grow(&d->sync_recv, &d->cap_recv, total, err)) return -1;
+  d->bytes_gather += (long long)n * (d->ranks.size - 1);
   return d->ranks.allgatherv(d->ranks.user, d->sync_send, (int)n, d->sync_recv, d->sync_counts,
                              d->sync_displs, err);
 }
@@ -1058,10 +1060,175 @@ static int sync_state(msc_dem *d, msc_error *err) {
   return 0;
 }
 
+/* ---- ghost copies within an advance (the optional callbacks of msc_dem_ranks) ---- */
+
+static double ghost_reach(const msc_dem *d) {
+  return MSC_DEM_GHOST_REACH_RADII * d->r_max + d->skin;
+}
+
+/* One record of a ghost message: the grain's index, then x, v, w. */
+enum { GHOST_RECORD = 8 + 9 * sizeof(double) };
+
+/* After the drift of a sub-step that does not rebuild: each owned free grain's x, v, w to every peer whose
+ * subdomain the ghost reach meets before or after the drift. A peer's copy it is not sent lies beyond the
+ * reach (it was last sent when it was, or when it had just left: before the drift is where the last step
+ * left it), so no owned grain of the peer's can touch it (an owned grain stays within r_max of its
+ * subdomain: checked in dem_step). */
+static int ghost_motion(msc_dem *d, msc_error *err) {
+  int peers[64];
+  const double reach = ghost_reach(d);
+  /* every rank a grain within r_max of its owner's subdomain can reach */
+  const int np = d->ranks.peers(d->ranks.user, reach + d->r_max, peers, 64);
+  if (np < 0 || np > 64) return msc_error_set(err, "", "DEM: %d ghost peers (at most 64)", np);
+  if (np == 0) return 0;
+  size_t n_own = 0;
+  for (int i = 0; i < d->n; i++) n_own += d->mine[i] && !d->fixed[i];
+  const size_t cap = n_own * GHOST_RECORD;
+  if (cap * (size_t)np > (size_t)INT_MAX) return msc_error_set(err, "", "DEM: ghost messages too large");
+  if (grow(&d->sync_send, &d->cap_send, cap * (size_t)np + 1, err)) return -1;
+  const void *send[64];
+  int n_send[64];
+  void *recv[64];
+  int n_recv[64];
+  for (int k = 0; k < np; k++) {
+    unsigned char *p = (unsigned char *)d->sync_send + cap * (size_t)k, *p0 = p;
+    for (int i = 0; i < d->n; i++) {
+      if (!d->mine[i] || d->fixed[i]) continue;
+      if (!d->ranks.reaches(d->ranks.user, d->x + 3 * i, reach, peers[k]) &&
+          !d->ranks.reaches(d->ranks.user, d->x_prev + 3 * i, reach, peers[k]))
+        continue;
+      const int32_t id = i, pad = 0;
+      memcpy(p, &id, 4);
+      memcpy(p + 4, &pad, 4);
+      memcpy(p + 8, d->x + 3 * i, 3 * sizeof(double));
+      memcpy(p + 32, d->v + 3 * i, 3 * sizeof(double));
+      memcpy(p + 56, d->w + 3 * i, 3 * sizeof(double));
+      p += GHOST_RECORD;
+    }
+    send[k] = p0;
+    n_send[k] = (int)(p - p0);
+    d->bytes_ghost += n_send[k];
+    recv[k] = NULL;
+  }
+  if (d->ranks.exchange(d->ranks.user, np, peers, send, n_send, recv, n_recv, err)) {
+    for (int k = 0; k < np; k++) free(recv[k]);
+    return -1;
+  }
+  int rc = 0;
+  for (int k = 0; k < np; k++) {
+    const unsigned char *q = recv[k];
+    for (int b = 0; rc == 0 && b + (int)GHOST_RECORD <= n_recv[k]; b += GHOST_RECORD) {
+      int32_t id;
+      memcpy(&id, q + b, 4);
+      if (id < 0 || id >= d->n || d->mine[id]) {
+        rc = msc_error_set(err, "", "DEM: rank %d sent a ghost of grain %d, which it does not own", peers[k],
+                           (int)id);
+        break;
+      }
+      memcpy(d->x + 3 * id, q + b + 8, 3 * sizeof(double));
+      memcpy(d->v + 3 * id, q + b + 32, 3 * sizeof(double));
+      memcpy(d->w + 3 * id, q + b + 56, 3 * sizeof(double));
+    }
+    free(recv[k]);
+  }
+  return rc;
+}
+
+/* The wall totals of a sub-step with ghosts: the owners' wall contacts that touch (grain, wall, contact) go
+ * to every rank (few: only grains at a wall), which put them in place of their copies' and add them in grain
+ * order as one rank does; the smallest gap is the largest of minus the owners' (exact). */
+enum { WALL_RECORD = 8 + sizeof(msc_dem_wall_contact) };
+static int ghost_walls(msc_dem *d, msc_error *err) {
+  const int nw = d->n_walls, P = d->ranks.size;
+  if (nw == 0) return 0;
+  int count = 0;
+  for (int i = 0; i < d->n; i++)
+    for (int w = 0; w < nw && d->mine[i]; w++) count += d->wc[(size_t)i * nw + w].in_contact != 0;
+  /* the counts first (4 bytes from each rank), then the contacts */
+  int *cnt = malloc((size_t)P * 3 * sizeof(int));
+  if (!cnt) return msc_error_set(err, "", "DEM: out of memory (wall contacts)");
+  int *four = cnt + P, *at = cnt + 2 * P;
+  for (int r = 0; r < P; r++) {
+    four[r] = 4;
+    at[r] = 4 * r;
+  }
+  d->bytes_gather += 4LL * (P - 1);
+  if (d->ranks.allgatherv(d->ranks.user, &count, 4, cnt, four, at, err)) {
+    free(cnt);
+    return -1;
+  }
+  size_t total = 0;
+  for (int r = 0; r < P; r++) {
+    at[r] = (int)(total * WALL_RECORD);
+    four[r] = cnt[r] * (int)WALL_RECORD;
+    total += (size_t)cnt[r];
+  }
+  if (total * WALL_RECORD > (size_t)INT_MAX ||
+      grow(&d->sync_send, &d->cap_send, (size_t)count * WALL_RECORD + 1, err) ||
+      grow(&d->sync_recv, &d->cap_recv, total * WALL_RECORD + 1, err)) {
+    free(cnt);
+    return total * WALL_RECORD > (size_t)INT_MAX ? msc_error_set(err, "", "DEM: too many wall contacts") : -1;
+  }
+  unsigned char *p = (unsigned char *)d->sync_send;
+  for (int i = 0; i < d->n; i++)
+    for (int w = 0; w < nw && d->mine[i]; w++) {
+      const msc_dem_wall_contact *c = &d->wc[(size_t)i * nw + w];
+      if (!c->in_contact) continue;
+      const int32_t id[2] = {i, w};
+      memcpy(p, id, 8);
+      memcpy(p + 8, c, sizeof *c);
+      p += WALL_RECORD;
+    }
+  d->bytes_gather += (long long)count * WALL_RECORD * (P - 1);
+  int rc =
+      d->ranks.allgatherv(d->ranks.user, d->sync_send, count * (int)WALL_RECORD, d->sync_recv, four, at, err);
+  free(cnt);
+  if (rc) return -1;
+  /* the copies' contacts: none but those the owners sent */
+  for (int i = 0; i < d->n; i++)
+    if (!d->mine[i]) memset(d->wc + (size_t)i * nw, 0, (size_t)nw * sizeof *d->wc);
+  const unsigned char *q = (const unsigned char *)d->sync_recv;
+  for (size_t k = 0; k < total; k++, q += WALL_RECORD) {
+    int32_t id[2];
+    memcpy(id, q, 8);
+    if (id[0] < 0 || id[0] >= d->n || id[1] < 0 || id[1] >= nw)
+      return msc_error_set(err, "", "DEM: a wall contact of grain %d, wall %d received", (int)id[0],
+                           (int)id[1]);
+    if (!d->mine[id[0]]) memcpy(d->wc + (size_t)id[0] * nw + id[1], q + 8, sizeof(msc_dem_wall_contact));
+  }
+  double *gap = malloc((size_t)nw * sizeof *gap);
+  if (!gap) return msc_error_set(err, "", "DEM: out of memory (wall gaps)");
+  for (int w = 0; w < nw; w++) {
+    double g = INFINITY;
+    for (int i = 0; i < d->n; i++)
+      if (d->mine[i] && d->wc[(size_t)i * nw + w].s - d->r[i] < g) g = d->wc[(size_t)i * nw + w].s - d->r[i];
+    gap[w] = -g;
+  }
+  rc = d->ranks.allreduce_max(d->ranks.user, gap, nw, err);
+  if (rc == 0) {
+    wall_sums(d);
+    for (int w = 0; w < nw; w++) d->walls[w].gap_min = -gap[w];
+  }
+  free(gap);
+  return rc;
+}
+
 int msc_dem_set_ranks(msc_dem *d, const msc_dem_ranks *ranks, msc_error *err) {
   if (!ranks || ranks->size < 1 || ranks->rank < 0 || ranks->rank >= ranks->size || !ranks->owner ||
       !ranks->allgatherv)
     return msc_error_set(err, "", "DEM: incomplete description of the ranks");
+  const int given = !!ranks->reaches + !!ranks->peers + !!ranks->exchange + !!ranks->allreduce_max;
+  if (given != 0 && given != 4)
+    return msc_error_set(err, "", "DEM: ghost copies need all of reaches, peers, exchange and allreduce_max");
+  d->ghosts = given == 4 && ranks->size > 1;
+  if (d->ghosts) {
+    /* more peers than a ghost message is planned for (a reach across many slabs): gathers on every rank
+     * (collective: before anything that can fail on one rank alone) */
+    int peers[64];
+    double too_many = ranks->peers(ranks->user, ghost_reach(d) + d->r_max, peers, 64) < 0 ? 1.0 : 0.0;
+    if (ranks->allreduce_max(ranks->user, &too_many, 1, err)) return -1;
+    d->ghosts = too_many == 0.0;
+  }
   const size_t n1 = (size_t)(d->n > 0 ? d->n : 1), p = (size_t)ranks->size;
   free(d->owner);
   free(d->mine);
@@ -1075,8 +1242,21 @@ int msc_dem_set_ranks(msc_dem *d, const msc_dem_ranks *ranks, msc_error *err) {
     return msc_error_set(err, "", "DEM: out of memory (grain owners)");
   d->ranks = *ranks;
   d->has_ranks = 1;
+  free(d->x_prev);
+  d->x_prev = NULL;
+  if (d->ghosts && !(d->x_prev = malloc(n1 * 3 * sizeof(double)))) {
+    d->ghosts = 0;
+    return msc_error_set(err, "", "DEM: out of memory (ghost positions)");
+  }
   update_owners(d);
   return 0;
+}
+
+void msc_dem_message_bytes(const msc_dem *d, long long *gather_bytes, long long *neighbour_bytes,
+                           long *ghost_steps) {
+  if (gather_bytes) *gather_bytes = d->bytes_gather;
+  if (neighbour_bytes) *neighbour_bytes = d->bytes_ghost;
+  if (ghost_steps) *ghost_steps = d->ghost_steps;
 }
 
 const int *msc_dem_owners(const msc_dem *d) {
@@ -1120,7 +1300,11 @@ static int dem_step(msc_dem *d, double dt_si, const double *external_force, cons
     return msc_error_set(err, "", "DEM: step must be > 0 s (got %g)", dt_si);
   int n = d->n;
   const unsigned char *sel = d->has_ranks ? d->mine : NULL;
+  /* a sub-step before the last of an advance may send ghosts only (the last gathers the whole state, which
+   * the protocol, the records and the checkpoints read on every rank) */
+  const bool ghost = sel && d->ghosts && !migrate;
   kick(d, 0.5 * dt_si, external_force, external_torque, sel);
+  if (ghost) memcpy(d->x_prev, d->x, (size_t)n * 3 * sizeof(double));
   for (int i = 0; i < n; i++) {
     if (d->fixed[i] || (sel && !sel[i])) continue;
     d->integrated++;
@@ -1136,12 +1320,27 @@ static int dem_step(msc_dem *d, double dt_si, const double *external_force, cons
     }
   }
   /* the other owners' grains, moved; then every rank tests the same largest speed for the rebuild */
-  if (sel && sync_motion(d, err)) return -1;
+  if (sel && !ghost && sync_motion(d, err)) return -1;
   double vmax2 = 0.0;
   for (int i = 0; i < n; i++) {
-    if (d->fixed[i]) continue;
+    if (d->fixed[i] || (ghost && !sel[i])) continue;
     double v2 = dot3(d->v + 3 * i, d->v + 3 * i);
     if (v2 > vmax2) vmax2 = v2;
+  }
+  if (ghost) {
+    /* the largest speed over the owners (a maximum: exact); and whether an owned grain left the r_max the
+     * ghost reach allows it beyond its subdomain, then this sub-step gathers */
+    double agree[2] = {vmax2, 0.0};
+    for (int i = 0; i < n && agree[1] == 0.0; i++)
+      if (sel[i] && !d->fixed[i] && !d->ranks.reaches(d->ranks.user, d->x + 3 * i, d->r_max, d->ranks.rank))
+        agree[1] = 1.0;
+    if (d->ranks.allreduce_max(d->ranks.user, agree, 2, err)) return -1;
+    vmax2 = agree[0];
+    const bool rebuild = 2.0 * (d->disp_accum + sqrt(vmax2) * dt_si) > d->skin || d->need_rebuild;
+    /* a rebuild reads every grain: the Verlet list stays the same on every rank */
+    const bool gathered = rebuild || agree[1] != 0.0;
+    if (gathered ? sync_motion(d, err) : ghost_motion(d, err)) return -1;
+    if (!gathered) d->ghost_steps++;
   }
   for (int w = 0; w < d->n_walls; w++)
     if (d->walls[w].active) d->walls[w].offset += dt_si * dot3(d->walls[w].velocity, d->walls[w].normal);
@@ -1151,9 +1350,11 @@ static int dem_step(msc_dem *d, double dt_si, const double *external_force, cons
   }
   compute_forces_sel(d, dt_si, sel);
   kick(d, 0.5 * dt_si, external_force, external_torque, sel);
-  if (sel) {
+  if (sel && !ghost) {
     if (sync_state(d, err)) return -1;
     wall_sums(d);
+  } else if (ghost && ghost_walls(d, err)) {
+    return -1;
   }
   d->time += dt_si;
   d->steps++;

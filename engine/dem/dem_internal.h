@@ -101,6 +101,12 @@ struct msc_dem {
   int *sync_counts, *sync_displs; /* ranks.size */
   long integrated;                /* grain steps this rank integrated (free grains it owned) */
   long pairs_computed;            /* pair force evaluations on this rank */
+  /* ghost copies within an advance (the optional callbacks of msc_dem_ranks) */
+  int ghosts;             /* the callbacks are given */
+  double *x_prev;         /* n*3, owned grains' positions before the drift of a ghost sub-step */
+  long long bytes_gather; /* bytes sent by the gathers over all ranks (times the size - 1 receivers) */
+  long long bytes_ghost;  /* bytes sent in neighbour messages */
+  long ghost_steps;       /* sub-steps done with neighbour messages */
 };
 
 enum { MSC_DEM_NO_DOMAIN_WALLS = 1 };

@@ -180,6 +180,10 @@ static int cpu_change_volume(msc_backend *b, double dvolume, double *applied, ms
 static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
   (void)err;
   msc_lbm_phi_update(b);
+  if (out->forces_only) { /* the coupled step: the lattice-wide pass costs more than the whole sweep */
+    msc_lbm_sphere_forces(b, out);
+    return 0;
+  }
   double vol = 0, cells = 0, vmax = 0, ke = 0, kel = 0, pmin = INFINITY, pmax = -INFINITY;
   bool finite = true;
   const int nx = b->nx, ny = b->ny, nz = b->nz;

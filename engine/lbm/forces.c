@@ -100,8 +100,88 @@ static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, con
   }
 }
 
+/* The two link terms the coupling force is made of, as terms_at computes them (same operations, so the
+ * coupling force is bit for bit the full path's): the momentum exchange me and me + the capillary stress. No
+ * moments of the cell are needed, which is what makes the coupled step's per-step force cheap. */
+static void exchange_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, const double uw[3],
+                        double me[3], double total[3]) {
+  const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
+            z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
+  const double e[3] = {v->e[a][0], v->e[a][1], v->e[a][2]};
+  double phi = 0, grad[3] = {0, 0, 0}, lap = 0;
+  if (b->two_phase) {
+    phi = b->phi[msc_lbm_pad(b, x, y, z)];
+    msc_lbm_grad_phi(b, x, y, z, grad, &lap);
+  }
+  const double rho = msc_lbm_rho(b, phi);
+  const double wq = 2.0 * v->w[a] / v->cs2;
+  const double g_out = b->g[b->cur][(size_t)a * b->n + c];
+  const double g_in = g_out - wq * (e[0] * uw[0] + e[1] * uw[1] + e[2] * uw[2]);
+  const double beta = b->lat.beta_lat, kappa = b->lat.kappa_lat;
+  const double g2 = grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2];
+  const double psi = b->two_phase ? beta * phi * phi * (1 - phi) * (1 - phi) + 0.5 * kappa * g2 : 0.0;
+  const double ge = grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2];
+  for (int d = 0; d < 3; d++) {
+    me[d] = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
+    total[d] = me[d] + wq * (kappa * grad[d] * ge - psi * e[d]);
+  }
+}
+
+/* forces_only with coupling arrays (backend.h): the coupling force and torque alone */
+static void sphere_coupling_forces(msc_lbm *b, msc_reduction *out) {
+  msc_velset v;
+  msc_velset_get(b->lat.lattice, &v);
+  for (int s = 0; s < b->n_spheres; s++) {
+    double Fc[3] = {0, 0, 0}, Mc[3] = {0, 0, 0};
+    const msc_solid_sphere *sp = &b->spheres[s];
+    for (size_t k = b->link_start[s]; k < b->link_start[s + 1]; k++) {
+      const size_t c = b->links[k].cell;
+      const int a = b->links[k].a;
+      const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
+                z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
+      const double xb[3] = {msc_lbm_pos(b, 0, x) + 0.5 * v.e[a][0], msc_lbm_pos(b, 1, y) + 0.5 * v.e[a][1],
+                            msc_lbm_pos(b, 2, z) + 0.5 * v.e[a][2]};
+      double uw[3], me0[3], tot0[3], lc[3];
+      msc_lbm_wall_velocity(b, s, xb, uw);
+      exchange_at(b, &v, c, a, uw, me0, tot0);
+      const int bx = b->nbr[0][3 * x + 1 - v.e[a][0]], by = b->nbr[1][3 * y + 1 - v.e[a][1]],
+                bz = b->nbr[2][3 * z + 1 - v.e[a][2]];
+      bool back_fluid = bx >= 0 && by >= 0 && bz >= 0;
+      size_t cb = 0;
+      if (back_fluid) {
+        cb = msc_lbm_idx(b, bx, by, bz);
+        back_fluid = b->kind[cb] != MSC_CELL_SOLID;
+      }
+      if (back_fluid) {
+        double me1[3], tot1[3];
+        exchange_at(b, &v, cb, a, uw, me1, tot1);
+        for (int d = 0; d < 3; d++) {
+          const double cap0 = tot0[d] - me0[d], cap1 = tot1[d] - me1[d];
+          lc[d] = me0[d] + 1.5 * cap0 - 0.5 * cap1;
+        }
+      } else {
+        for (int d = 0; d < 3; d++) lc[d] = tot0[d];
+      }
+      for (int d = 0; d < 3; d++) Fc[d] += lc[d];
+      double r[3];
+      for (int d = 0; d < 3; d++) r[d] = msc_lbm_min_image(b, d, xb[d] - sp->center[d]);
+      Mc[0] += r[1] * lc[2] - r[2] * lc[1];
+      Mc[1] += r[2] * lc[0] - r[0] * lc[2];
+      Mc[2] += r[0] * lc[1] - r[1] * lc[0];
+    }
+    for (int d = 0; d < 3; d++) {
+      out->force_coupling[3 * s + d] = Fc[d];
+      if (out->torque_coupling) out->torque_coupling[3 * s + d] = Mc[d];
+    }
+  }
+}
+
 void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
   const int ns = b->n_spheres;
+  if (ns && out->forces_only && out->force_coupling) {
+    sphere_coupling_forces(b, out);
+    return;
+  }
   if (!ns || !out->force) return;
   msc_velset v;
   msc_velset_get(b->lat.lattice, &v);

@@ -21,6 +21,7 @@
 #include <math.h>
 #include <mpi.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -672,47 +673,145 @@ static int mpi_step(msc_backend *bb, long n, msc_error *err) {
   return 0;
 }
 
+/* The slab rule of mpi_create: rank k's owned planes [lo, hi). */
+static void slab_of(const mpi_backend *m, int k, int *lo, int *hi) {
+  const int base = m->nz_global / m->size, extra = m->nz_global % m->size;
+  *lo = k * base + (k < extra ? k : extra);
+  *hi = *lo + base + (k < extra ? 1 : 0);
+}
+
+/* The planes rank k dilates its mask from: its owned planes and r = msc_volume_mask_radius planes beyond
+ * each face, clipped at a wall (window plane j is global plane (first + j) mod nz). When they would cover
+ * the ring of a periodic z (own + 2 r >= nz) the window is the whole lattice and wraps (ring true). */
+static void mask_window(const mpi_backend *m, int k, int r, int *first, int *len, bool *ring) {
+  int lo, hi;
+  slab_of(m, k, &lo, &hi);
+  const int nz = m->nz_global;
+  *ring = false;
+  if (m->glat.boundary[2] == MSC_BOUNDARY_PERIODIC) {
+    if (hi - lo + 2 * r >= nz) {
+      *first = 0;
+      *len = nz;
+      *ring = true;
+    } else {
+      *first = lo - r;
+      *len = hi - lo + 2 * r;
+    }
+  } else {
+    *first = lo - r > 0 ? lo - r : 0;
+    *len = (hi + r < nz ? hi + r : nz) - *first;
+  }
+}
+
+static int plane_owner(const mpi_backend *m, int z) {
+  const int nz = m->nz_global, P = m->size, base = nz / P, extra = nz % P, big = extra * (base + 1);
+  return z < big ? z / (base + 1) : extra + (z - big) / base;
+}
+
 /* The cells the operator may change (lbm/volume_mask.h) over ranks: each rank flags the interface cells of
- * its owned planes (phi one plane beyond each face is current), the flags of the whole lattice are gathered
- * (one byte a cell) and each rank dilates them for its own planes, so the mask is the one lattice's. (Only
- * the 2 W planes beyond each face are needed: a gather of those would scale to many ranks.) */
+ * its owned planes (phi one plane beyond each face is current) and dilates the flags of its mask window
+ * (mask_window: its planes and r = ceil(2 W) beyond each face) for its own planes, so the mask is the one
+ * lattice's. Only the planes of another rank's window are sent to it, one message per rank whose window
+ * holds owned planes (the face neighbours while slabs are at least r planes thick): 2 r planes of one byte a
+ * cell in all per rank, instead of the whole lattice's flags gathered on every rank (session 6). */
 static int mpi_volume_mask(mpi_backend *m, uint8_t **mask_out, msc_error *err) {
   *mask_out = NULL;
-  const size_t n_all = m->plane * (size_t)m->nz_global, own = m->plane * (size_t)(m->hi - m->lo);
-  uint8_t *all = malloc(n_all), *tmp = malloc(n_all), *mask = malloc(own ? own : 1);
+  const int r = msc_volume_mask_radius(m->glat.width_lat), P = m->size, nz = m->nz_global;
+  int first, len;
+  bool ring;
+  mask_window(m, m->rank, r, &first, &len, &ring);
+  const size_t n_win = m->plane * (size_t)len, own = m->plane * (size_t)(m->hi - m->lo);
+  uint8_t *win = calloc(n_win ? n_win : 1, 1), *tmp = malloc(n_win ? n_win : 1),
+          *mask = malloc(own ? own : 1);
+  uint8_t *sendbuf = NULL, *recvbuf = malloc(n_win ? n_win : 1);
+  MPI_Request *req = malloc(2 * (size_t)P * sizeof *req);
+  int *recv_at = malloc((size_t)P * 2 * sizeof(int));
   int rc = 0;
-  if (!all || !tmp || !mask)
-    rc = msc_error_set(err, "", "change_volume: out of memory for the interface mask (%zu cells)", n_all);
-  else if (n_all > 2147483647u)
-    rc = msc_error_set(err, "", "change_volume: %zu cells are too many to gather the interface mask", n_all);
+  if (!win || !tmp || !mask || !req || !recvbuf || !recv_at)
+    rc = msc_error_set(err, "", "change_volume: out of memory for the interface mask (%zu cells)", n_win);
+  else if (m->plane > 2147483647u / (size_t)(nz > 0 ? nz : 1))
+    rc = msc_error_set(err, "", "change_volume: planes of %zu cells are too large to send", m->plane);
+  /* the bytes this rank sends: its owned planes in each other rank's window */
+  size_t n_send = 0;
+  for (int k = 0; k < P && rc == 0; k++) {
+    if (k == m->rank) continue;
+    int f, l;
+    bool rg;
+    mask_window(m, k, r, &f, &l, &rg);
+    for (int j = 0; j < l; j++) n_send += plane_owner(m, ((f + j) % nz + nz) % nz) == m->rank;
+  }
+  if (rc == 0 && !(sendbuf = malloc(n_send * m->plane + 1)))
+    rc = msc_error_set(err, "", "change_volume: out of memory for %zu planes of the interface mask", n_send);
   if (agree(m, rc, err)) {
-    free(all);
+    free(win);
     free(tmp);
     free(mask);
+    free(sendbuf);
+    free(recvbuf);
+    free(recv_at);
+    free(req);
     return -1;
   }
-  msc_lbm_interface_flags(m->local, m->own_lo, m->own_hi, all + (size_t)m->lo * m->plane);
-  for (int r = 0; r < m->size; r++) {
-    const int base = m->nz_global / m->size, extra = m->nz_global % m->size;
-    const int lo = r * base + (r < extra ? r : extra), planes = base + (r < extra ? 1 : 0);
-    m->displs[r] = (int)((size_t)lo * m->plane);
-    m->counts[r] = (int)((size_t)planes * m->plane);
+  const int j_own = m->lo - first >= 0 ? m->lo - first : m->lo - first + nz;
+  msc_lbm_interface_flags(m->local, m->own_lo, m->own_hi, win + (size_t)j_own * m->plane);
+  /* receives: the planes of the window owned by rank k, in window order, into their places after the wait
+   * (a run of window planes of one owner is contiguous unless the window wraps past it) */
+  int nreq = 0, mrc = MPI_SUCCESS;
+  size_t at = 0;
+  for (int k = 0; k < P; k++) {
+    recv_at[2 * k] = (int)at;
+    recv_at[2 * k + 1] = 0;
+    if (k == m->rank) continue;
+    int planes = 0;
+    for (int j = 0; j < len; j++) planes += plane_owner(m, ((first + j) % nz + nz) % nz) == k;
+    if (planes == 0) continue;
+    recv_at[2 * k + 1] = planes;
+    mrc |= MPI_Irecv(recvbuf + at * m->plane, (int)((size_t)planes * m->plane), MPI_BYTE, k, 78, m->comm,
+                     &req[nreq++]);
+    at += (size_t)planes;
   }
-  const int grc =
-      MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, all, m->counts, m->displs, MPI_BYTE, m->comm);
-  if (grc != MPI_SUCCESS) {
-    free(all);
-    free(tmp);
-    free(mask);
-    return mpi_fail(err, "MPI_Allgatherv (interface mask)", grc);
+  size_t sent = 0;
+  for (int k = 0; k < P; k++) {
+    if (k == m->rank) continue;
+    int f, l;
+    bool rg;
+    mask_window(m, k, r, &f, &l, &rg);
+    const size_t start = sent;
+    for (int j = 0; j < l; j++) {
+      const int g = ((f + j) % nz + nz) % nz;
+      if (plane_owner(m, g) != m->rank) continue;
+      memcpy(sendbuf + sent * m->plane, win + (size_t)(((g - first) % nz + nz) % nz) * m->plane, m->plane);
+      sent++;
+    }
+    if (sent > start)
+      mrc |= MPI_Isend(sendbuf + start * m->plane, (int)((sent - start) * m->plane), MPI_BYTE, k, 78, m->comm,
+                       &req[nreq++]);
   }
-  const int dims[3] = {m->nx, m->ny, m->nz_global};
-  bool periodic[3];
-  for (int d = 0; d < 3; d++) periodic[d] = m->glat.boundary[d] == MSC_BOUNDARY_PERIODIC;
-  msc_dilate_chebyshev(all, tmp, dims, periodic, msc_volume_mask_radius(m->glat.width_lat), m->lo, m->hi,
-                       mask);
-  free(all);
+  if (mrc == MPI_SUCCESS) mrc = MPI_Waitall(nreq, req, MPI_STATUSES_IGNORE);
+  m->stats.mask_bytes_sent = sent * m->plane;
+  if (mrc == MPI_SUCCESS) {
+    for (int k = 0; k < P; k++) {
+      if (k == m->rank || recv_at[2 * k + 1] == 0) continue;
+      size_t q = (size_t)recv_at[2 * k];
+      for (int j = 0; j < len; j++)
+        if (plane_owner(m, ((first + j) % nz + nz) % nz) == k)
+          memcpy(win + (size_t)j * m->plane, recvbuf + (q++) * m->plane, m->plane);
+    }
+    const int dims[3] = {m->nx, m->ny, len};
+    const bool periodic[3] = {m->glat.boundary[0] == MSC_BOUNDARY_PERIODIC,
+                              m->glat.boundary[1] == MSC_BOUNDARY_PERIODIC, ring};
+    msc_dilate_chebyshev(win, tmp, dims, periodic, r, j_own, j_own + (m->hi - m->lo), mask);
+  }
+  free(recv_at);
+  free(recvbuf);
+  free(win);
   free(tmp);
+  free(sendbuf);
+  free(req);
+  if (mrc != MPI_SUCCESS) {
+    free(mask);
+    return mpi_fail(err, "MPI_Isend/Irecv (interface mask)", mrc);
+  }
   *mask_out = mask;
   return 0;
 }
@@ -800,19 +899,113 @@ static int grain_allgatherv(void *user, const void *mine, int n_mine, void *all,
   return rc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Allgatherv (grains)", rc);
 }
 
+/* The distance, m, from z_si to rank r's slab of cells (periodic along z: the shorter way round). */
+static double slab_distance(const mpi_backend *m, double z_si, int r) {
+  const int nz = m->nz_global, P = m->size, base = nz / P, extra = nz % P;
+  const int lo = r * base + (r < extra ? r : extra), hi = lo + base + (r < extra ? 1 : 0);
+  const double dx = m->glat.dx_si, z0 = m->glat.origin[2], zlo = z0 + lo * dx, zhi = z0 + hi * dx;
+  if (m->glat.boundary[2] != MSC_BOUNDARY_PERIODIC)
+    return z_si < zlo ? zlo - z_si : (z_si > zhi ? z_si - zhi : 0.0);
+  const double L = nz * dx;
+  double z = fmod(z_si - z0, L);
+  if (z < 0) z += L;
+  z += z0; /* in [z0, z0 + L) */
+  if (z >= zlo && z <= zhi) return 0.0;
+  const double below = z < zlo ? zlo - z : zlo + L - z, above = z > zhi ? z - zhi : z + L - zhi;
+  return below < above ? below : above;
+}
+
+static int grain_reaches(void *user, const double x_si[3], double reach_si, int rank) {
+  const mpi_backend *m = user;
+  return isfinite(x_si[2]) ? slab_distance(m, x_si[2], rank) < reach_si : 1;
+}
+
+/* the ranks whose slabs lie within reach_si of this one's (either way round on a periodic axis). The gap
+ * is counted in planes, so both sides of a pair find the same number and agree to exchange. */
+static int grain_peers(void *user, double reach_si, int *out, int max) {
+  const mpi_backend *m = user;
+  const int nz = m->nz_global;
+  const bool periodic = m->glat.boundary[2] == MSC_BOUNDARY_PERIODIC;
+  int n = 0;
+  for (int r = 0; r < m->size; r++) {
+    if (r == m->rank) continue;
+    int lo, hi;
+    slab_of(m, r, &lo, &hi);
+    /* planes strictly between the two slabs, going up from the lower one (and round the seam) */
+    const int a = r < m->rank ? m->lo - hi : lo - m->hi;
+    const int wrap = r < m->rank ? lo + nz - m->hi : m->lo + nz - hi;
+    const int gap = periodic && wrap < a ? wrap : a;
+    if (gap * m->glat.dx_si < reach_si) {
+      if (n >= max) return -1;
+      out[n++] = r;
+    }
+  }
+  return n;
+}
+
+static int grain_exchange(void *user, int n_peers, const int *peers, const void *const *send,
+                          const int *n_send, void **recv, int *n_recv, msc_error *err) {
+  mpi_backend *m = user;
+  enum { TAG_GHOST_N = 81, TAG_GHOST = 82 };
+  MPI_Request *req = malloc(2 * (size_t)(n_peers > 0 ? n_peers : 1) * sizeof *req);
+  if (!req) return msc_error_set(err, "", "out of memory for the ghost messages");
+  int rc = MPI_SUCCESS, nr = 0;
+  for (int k = 0; k < n_peers; k++) {
+    recv[k] = NULL;
+    rc |= MPI_Irecv(&n_recv[k], 1, MPI_INT, peers[k], TAG_GHOST_N, m->comm, &req[nr++]);
+  }
+  for (int k = 0; k < n_peers; k++)
+    rc |= MPI_Isend(&n_send[k], 1, MPI_INT, peers[k], TAG_GHOST_N, m->comm, &req[nr++]);
+  if (rc == MPI_SUCCESS) rc = MPI_Waitall(nr, req, MPI_STATUSES_IGNORE);
+  nr = 0;
+  for (int k = 0; rc == MPI_SUCCESS && k < n_peers; k++) {
+    recv[k] = malloc(n_recv[k] > 0 ? (size_t)n_recv[k] : 1);
+    if (!recv[k]) {
+      free(req);
+      return msc_error_set(err, "", "out of memory for a ghost message of %d bytes", n_recv[k]);
+    }
+    rc |= MPI_Irecv(recv[k], n_recv[k], MPI_BYTE, peers[k], TAG_GHOST, m->comm, &req[nr++]);
+  }
+  for (int k = 0; rc == MPI_SUCCESS && k < n_peers; k++)
+    rc |= MPI_Isend(send[k], n_send[k], MPI_BYTE, peers[k], TAG_GHOST, m->comm, &req[nr++]);
+  if (rc == MPI_SUCCESS) rc = MPI_Waitall(nr, req, MPI_STATUSES_IGNORE);
+  free(req);
+  return rc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Isend/Irecv (ghost grains)", rc);
+}
+
+static int grain_allreduce_max(void *user, double *v, int n, msc_error *err) {
+  mpi_backend *m = user;
+  const int rc = MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, m->comm);
+  return rc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Allreduce (grains)", rc);
+}
+
 static int mpi_attach_dem(msc_backend *bb, msc_dem *dem, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1 || !dem) return 0; /* one rank: the DEM as without MPI */
-  const msc_dem_ranks r = {
-      .rank = m->rank, .size = m->size, .user = m, .owner = grain_owner, .allgatherv = grain_allgatherv};
+  const msc_dem_ranks rg = {.rank = m->rank,
+                            .size = m->size,
+                            .user = m,
+                            .owner = grain_owner,
+                            .allgatherv = grain_allgatherv,
+                            .reaches = grain_reaches,
+                            .peers = grain_peers,
+                            .exchange = grain_exchange,
+                            .allreduce_max = grain_allreduce_max};
+  /* MSC_MPI_DEM_GATHER_ONLY set (a debugging aid, to compare): the whole state gathered every sub-step */
+  msc_dem_ranks r = rg;
+  if (getenv("MSC_MPI_DEM_GATHER_ONLY"))
+    r.reaches = NULL, r.peers = NULL, r.exchange = NULL, r.allreduce_max = NULL;
   const int rc = msc_dem_set_ranks(dem, &r, err);
   if (rc == 0) m->dem = dem;
   return agree(m, rc, err);
 }
 
 /* The coupling step's force partials of each grain summed on its owner only, in rank order (the owner is the
- * one rank whose DEM reads them); the other ranks' entries are 0. Every rank sends each owner the partials of
- * its grains (MPI_Alltoallv). */
+ * one rank whose DEM reads them); the other ranks' entries are 0. A rank sends an owner only the grains it
+ * has boundary links of (a partial that is not +0.0 bit for bit: a rank without links of a grain adds
+ * exactly +0.0), as (index, values) records; the owner adds, rank by rank in order, each rank's values or
+ * +0.0 where it sent none: the additions of the dense sum, so the same bits. Counts first (MPI_Alltoall of
+ * one int per rank), then the records (MPI_Alltoallv). */
 static int reduce_to_owners(mpi_backend *m, msc_reduction *fr, int ns, msc_error *err) {
   const int *owner = msc_dem_owners(m->dem);
   if (!owner || msc_dem_n_grains(m->dem) != ns)
@@ -823,67 +1016,132 @@ static int reduce_to_owners(mpi_backend *m, msc_reduction *fr, int ns, msc_error
   int k_present[6], np = 0;
   for (int k = 0; k < 6; k++)
     if (arrays[k]) k_present[np++] = k;
-  const int P = m->size, me = m->rank, per = 3 * np;
-  int *cnt = calloc(4 * (size_t)P, sizeof(int));
-  if (!cnt) return msc_error_set(err, "", "out of memory for the grain owners' counts");
-  int *sc = cnt, *sd = cnt + P, *rcnt = cnt + 2 * P, *rd = cnt + 3 * P;
-  int n_mine = 0;
-  for (int g = 0; g < ns; g++) {
-    sc[owner[g]] += per;
-    n_mine += owner[g] == me;
-  }
-  for (int r = 0; r < P; r++) {
-    sd[r] = r ? sd[r - 1] + sc[r - 1] : 0;
-    rcnt[r] = n_mine * per;
-    rd[r] = r * n_mine * per;
-  }
-  double *send = malloc(((size_t)ns * per + (size_t)P * n_mine * per + 1) * sizeof(double));
-  if (!send) {
+  const int P = m->size, me = m->rank, per = 3 * np, rec = per + 1; /* a record: the index, then the values */
+  int *cnt = calloc(5 * (size_t)P, sizeof(int));
+  unsigned char *touched = malloc(ns > 0 ? (size_t)ns : 1);
+  if (!cnt || !touched) {
     free(cnt);
-    return msc_error_set(err, "", "out of memory for %d grains' force partials", ns);
-  }
-  double *recv = send + (size_t)ns * per;
-  int *fill = malloc((size_t)P * sizeof(int));
-  if (!fill) {
-    free(send);
-    free(cnt);
+    free(touched);
     return msc_error_set(err, "", "out of memory for the grain owners' counts");
   }
+  int *sc = cnt, *sd = cnt + P, *rcnt = cnt + 2 * P, *rd = cnt + 3 * P, *fill = cnt + 4 * P;
+  size_t dense = 0;
+  for (int g = 0; g < ns; g++) {
+    bool any = false;
+    for (int k = 0; k < np && !any; k++)
+      for (int a = 0; a < 3; a++) {
+        const double v = arrays[k_present[k]][3 * g + a];
+        any |= v != 0.0 || signbit(v);
+      }
+    touched[g] = any;
+    if (owner[g] != me) dense += (size_t)per * sizeof(double);
+    if (any && owner[g] != me) sc[owner[g]] += rec;
+  }
+  int rc = MPI_Alltoall(sc, 1, MPI_INT, rcnt, 1, MPI_INT, m->comm);
+  if (rc != MPI_SUCCESS) {
+    free(cnt);
+    free(touched);
+    return mpi_fail(err, "MPI_Alltoall (grain force counts)", rc);
+  }
+  size_t n_send = 0, n_recv = 0;
+  for (int r = 0; r < P; r++) {
+    sd[r] = (int)n_send;
+    rd[r] = (int)n_recv;
+    n_send += (size_t)sc[r];
+    n_recv += (size_t)rcnt[r];
+  }
+  double *send = malloc((n_send + n_recv + 1) * sizeof(double));
+  /* the owner's sums, per owned grain in rank order: start from this rank's own values */
+  if (!send || n_send + n_recv > (size_t)INT32_MAX) {
+    free(send);
+    free(cnt);
+    free(touched);
+    return msc_error_set(err, "", "out of memory for %d grains' force partials", ns);
+  }
+  double *recv = send + n_send;
   memcpy(fill, sd, (size_t)P * sizeof(int));
-  for (int g = 0; g < ns; g++)
+  for (int g = 0; g < ns; g++) {
+    if (!touched[g] || owner[g] == me) continue;
+    double *p = send + fill[owner[g]];
+    p[0] = (double)g;
     for (int k = 0; k < np; k++)
-      for (int a = 0; a < 3; a++) send[fill[owner[g]]++] = arrays[k_present[k]][3 * g + a];
-  free(fill);
-  int rc = MPI_Alltoallv(send, sc, sd, MPI_DOUBLE, recv, rcnt, rd, MPI_DOUBLE, m->comm);
+      for (int a = 0; a < 3; a++) p[1 + 3 * k + a] = arrays[k_present[k]][3 * g + a];
+    fill[owner[g]] += rec;
+  }
+  rc = MPI_Alltoallv(send, sc, sd, MPI_DOUBLE, recv, rcnt, rd, MPI_DOUBLE, m->comm);
+  free(touched);
   if (rc != MPI_SUCCESS) {
     free(send);
     free(cnt);
     return mpi_fail(err, "MPI_Alltoallv (grain forces)", rc);
   }
-  int j = 0;
+  m->stats.coupling_bytes_sent = n_send * sizeof(double);
+  m->stats.coupling_bytes_dense = dense;
+  /* each rank's records arrive in ascending grain order: walk them alongside the owned grains */
+  memcpy(fill, rd, (size_t)P * sizeof(int));
+  int bad = 0;
   for (int g = 0; g < ns; g++) {
     const bool mine = owner[g] == me;
     for (int k = 0; k < np; k++)
       for (int a = 0; a < 3; a++) {
         double v = 0.0;
-        if (mine) {
-          v = recv[(size_t)j * per + 3 * k + a];
-          for (int r = 1; r < P; r++) v += recv[(size_t)rd[r] + (size_t)j * per + 3 * k + a];
-        }
+        if (mine)
+          for (int r = 0; r < P; r++) {
+            double x = 0.0;
+            if (r == me)
+              x = arrays[k_present[k]][3 * g + a];
+            else if (fill[r] < rd[r] + rcnt[r] && recv[fill[r]] == (double)g)
+              x = recv[fill[r] + 1 + 3 * k + a];
+            v = r == 0 ? x : v + x;
+          }
         arrays[k_present[k]][3 * g + a] = v;
       }
-    j += mine;
+    if (mine)
+      for (int r = 0; r < P; r++)
+        if (r != me && fill[r] < rd[r] + rcnt[r] && recv[fill[r]] == (double)g) fill[r] += rec;
   }
+  for (int r = 0; r < P; r++) bad |= fill[r] != rd[r] + rcnt[r];
   free(send);
   free(cnt);
+  if (bad)
+    return msc_error_set(err, "", "mpi backend: force partials arrived for grains this rank does not own");
   return 0;
 }
+
+/* Debugging aid (MSC_MPI_MESSAGE_BYTES set): at each record, one line on stderr per rank with what it has
+ * sent: the steps' halo bytes, the last coupling step's grain force partials (and the dense all-grain
+ * exchange they replace), the last interface mask, the DEM's gathers and neighbour messages, and the bytes
+ * of this record's force arrays (reduced to rank 0, no longer broadcast back). */
+static void message_bytes_line(const mpi_backend *m, int ns, const msc_reduction *fr) {
+  long long gather = 0, neighbour = 0;
+  long ghost_steps = 0;
+  if (m->dem) msc_dem_message_bytes(m->dem, &gather, &neighbour, &ghost_steps);
+  int arrays = 0;
+  arrays += !!fr->force + !!fr->force_pressure + !!fr->force_viscous + !!fr->torque;
+  fprintf(
+      stderr,
+      "meniscus-mpi bytes: rank %d of %d, step %ld: halo %zu per step (%zu total over %ld steps); coupling "
+      "partials %zu (all grains: %zu); interface mask %zu; DEM gathers %lld, neighbour messages %lld "
+      "(%ld sub-steps); record forces %zu to rank 0 (broadcast back before: %zu)\n",
+      m->rank, m->size, msc_lbm_sub_step(m->local), m->stats.bytes_sent_step, m->stats.bytes_sent_total,
+      m->stats.steps, m->stats.coupling_bytes_sent, m->stats.coupling_bytes_dense, m->stats.mask_bytes_sent,
+      gather, neighbour, ghost_steps, (size_t)ns * 3 * (size_t)arrays * sizeof(double),
+      m->rank == 0 ? (size_t)(m->size - 1) * (size_t)ns * 3 * (size_t)arrays * sizeof(double) : 0);
+}
+
+static int mpi_reduce_cells(mpi_backend *m, msc_reduction *out, msc_error *err);
+static int mpi_reduce_forces(mpi_backend *m, msc_reduction *out, msc_error *err);
 
 static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   mpi_backend *m = as_mpi(bb);
   if (m->size == 1) return msc_backend_cpu.reduce(m->local, out, err);
   if (ensure_phi(m, err)) return -1;
-  /* the cell sums, chained: rank 0 starts, each rank continues in z order */
+  if (!out->forces_only && mpi_reduce_cells(m, out, err)) return -1;
+  return mpi_reduce_forces(m, out, err);
+}
+
+/* the cell sums, chained: rank 0 starts, each rank continues in z order */
+static int mpi_reduce_cells(mpi_backend *m, msc_reduction *out, msc_error *err) {
   double v[8];
   msc_reduction r;
   memset(&r, 0, sizeof r);
@@ -905,7 +1163,11 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   out->phi_min = v[4];
   out->phi_max = v[5];
   out->finite = v[6] > 0.5 && isfinite(v[0]) && isfinite(v[2]);
-  /* forces: each rank's owned links (msc_lbm_sub_keep_links), summed over ranks in rank order */
+  return 0;
+}
+
+/* forces: each rank's owned links (msc_lbm_sub_keep_links), summed over ranks in rank order */
+static int mpi_reduce_forces(mpi_backend *m, msc_reduction *out, msc_error *err) {
   const int ns = m->ns_global;
   if (!out->force || ns == 0) return 0;
   /* the link terms are extrapolated from x_f - e_a, one plane beyond the face: its moments pull g from
@@ -922,10 +1184,18 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
   fr.force_coupling = out->force_coupling;
   fr.torque_coupling = out->torque_coupling;
   msc_lbm_sub_forces(m->local, &fr);
-  /* a coupling step (the DEM's forces): each grain's to its owner; a record's: to every rank, whose
-   * protocol reads them all (the equilibrium residual decides the stage on every rank alike) */
+  /* a coupling step (the DEM's forces): each grain's to its owner */
   if (m->dem && fr.force_coupling) return reduce_to_owners(m, &fr, ns, err);
-  return msc_mpi_reduce_record(&fr, ns, m->comm, err);
+  /* a record's: to rank 0, the writer, only; decisions taken from them come from rank 0 (share_root) */
+  if (getenv("MSC_MPI_MESSAGE_BYTES")) message_bytes_line(m, ns, &fr);
+  return msc_mpi_reduce_record_root(&fr, ns, m->comm, err);
+}
+
+static int mpi_share_root(msc_backend *bb, double *v, int n, msc_error *err) {
+  mpi_backend *m = as_mpi(bb);
+  if (m->size == 1 || n <= 0) return 0;
+  const int rc = MPI_Bcast(v, n, MPI_DOUBLE, 0, m->comm);
+  return rc == MPI_SUCCESS ? 0 : mpi_fail(err, "MPI_Bcast (record decision)", rc);
 }
 
 static int mpi_fetch_field(msc_backend *bb, msc_field_bits which, double *host, msc_error *err) {
@@ -1048,4 +1318,5 @@ const msc_backend_ops msc_backend_mpi_cpu = {
     .load_state = mpi_load_state,
     .destroy = mpi_destroy,
     .attach_dem = mpi_attach_dem,
+    .share_root = mpi_share_root,
 };

@@ -2,6 +2,7 @@
 #include "meniscus/mpi_collect.h"
 
 #include <limits.h>
+#include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -15,7 +16,7 @@ static int mpi_fail(msc_error *err, const char *what, int rc) {
 
 enum { NSCALAR = 8 };
 
-int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err) {
+static int reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, bool root_only, msc_error *err) {
   int ranks = 0, me = 0, rc;
   if ((rc = MPI_Comm_size(comm, &ranks)) != MPI_SUCCESS) return mpi_fail(err, "MPI_Comm_size", rc);
   if ((rc = MPI_Comm_rank(comm, &me)) != MPI_SUCCESS) return mpi_fail(err, "MPI_Comm_rank", rc);
@@ -86,10 +87,14 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
       o += per;
     }
   rc = MPI_Reduce(packed, sum, (int)total, MPI_DOUBLE, MPI_SUM, 0, comm);
-  if (rc == MPI_SUCCESS) rc = MPI_Bcast(sum, (int)total, MPI_DOUBLE, 0, comm);
+  if (rc == MPI_SUCCESS && !root_only) rc = MPI_Bcast(sum, (int)total, MPI_DOUBLE, 0, comm);
   if (rc != MPI_SUCCESS) {
     free(buf);
     return mpi_fail(err, "MPI_Reduce/MPI_Bcast of forces", rc);
+  }
+  if (root_only && me != 0) { /* the arrays keep this rank's own partials */
+    free(buf);
+    return 0;
   }
   o = 0;
   for (int k = 0; k < 6; k++)
@@ -99,6 +104,14 @@ int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_er
     }
   free(buf);
   return 0;
+}
+
+int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err) {
+  return reduce_record(r, n_spheres, comm, false, err);
+}
+
+int msc_mpi_reduce_record_root(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err) {
+  return reduce_record(r, n_spheres, comm, true, err);
 }
 
 int msc_mpi_gather_field(const msc_decomp *d, MPI_Comm comm, int root, int pad, int ncomp,

@@ -85,6 +85,7 @@ int msc_run_couple_step(msc_run_ctx *c, msc_error *err) {
   for (int i = 0; i < n3; i++) c->force_si[i] = c->torque_si[i] = NAN;
   red.force_coupling = c->force_si;
   red.torque_coupling = c->torque_si;
+  red.forces_only = true; /* the record's observables come from their own reduce (observe.c) */
   if (c->ops->reduce(c->backend, &red, err)) return -1;
   const bool coupled = n3 > 0 && !isnan(c->force_si[0]);
   for (int i = 0; i < n3; i++) {

@@ -345,6 +345,8 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
   }
   if (msc_run_observe(c, err)) return -1;
   c->cur.residual = window_residual(c, c->cur.step - step0);
+  /* over ranks the record's forces reach rank 0 only: its residual decides on every rank */
+  if (c->ops && c->ops->share_root && c->ops->share_root(c->backend, &c->cur.residual, 1, err)) return -1;
   if (check_divergence(c, status, err)) {
     msc_error keep = *err;
     if (msc_run_emit_record(c, err)) return -1; /* the diverged state is recorded too, flagged */

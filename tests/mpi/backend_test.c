@@ -172,6 +172,22 @@ int main(int argc, char **argv) {
           s.name, rank, st.bytes_sent_step, want);
     if (size > 1 && s.plan.phase_field)
       CHECK(st.depth_phi >= 1 && st.depth_phi <= G, "%s: phi depth %d", s.name, st.depth_phi);
+    if (size > 1 && s.volume_change) {
+      /* the volume operator's interface flags: r = ceil(2 W) planes to each face neighbour (slabs at least r
+       * thick, the windows not covering the ring), never more than the whole-lattice gather of session 6 */
+      const int r = (int)ceil(2.0 * s.lat.width_lat), own = s.lat.n[2] / size; /* msc_volume_mask_radius */
+      const size_t gather = (size_t)own * plane * (size_t)(size - 1);
+      if (own >= r && (!periodic_z || own + 2 * r < s.lat.n[2]) && s.lat.n[2] % size == 0)
+        CHECK(st.mask_bytes_sent == (size_t)faces * (size_t)r * plane,
+              "%s rank %d: %zu bytes of interface flags sent, want %d faces x %d planes", s.name, rank,
+              st.mask_bytes_sent, faces, r);
+      CHECK(st.mask_bytes_sent <= gather, "%s rank %d: %zu bytes of interface flags, the gather sent %zu",
+            s.name, rank, st.mask_bytes_sent, gather);
+      if (rank == 0)
+        printf("%-24s %d ranks: interface mask %zu bytes sent by rank 0 (r = %d planes), the gather of every "
+               "rank's flags %zu\n",
+               s.name, size, st.mask_bytes_sent, r, gather);
+    }
     size_t bytes_max = 0;
     MPI_Allreduce(&st.bytes_sent_step, &bytes_max, 1, MPI_UNSIGNED_LONG, MPI_MAX, MPI_COMM_WORLD);
     int ok;

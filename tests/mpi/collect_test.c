@@ -1,5 +1,6 @@
 /* Per-record reductions and field gathers over 1, 2, 4 ranks (engine/mpi/collect.c): the reduced values are
- * the exact sums, maxima and minima of what every rank contributed and agree bit for bit on all ranks; a
+ * the exact sums, maxima and minima of what every rank contributed and agree bit for bit on all ranks (or,
+ * reduced to rank 0 only, are the sums there while the other ranks keep their partials); a
  * gathered field (scalar and 3-component) is the global [z][y][x] array, for slabs and pencils. */
 #include <mpi.h>
 #include <stdlib.h>
@@ -119,6 +120,40 @@ int main(int argc, char **argv) {
   msc_reduction odd = red;
   odd.force_pressure = rank == 0 && ranks > 1 ? force : NULL;
   if (ranks > 1) bad += msc_mpi_reduce_record(&odd, NS, MPI_COMM_WORLD, &err) == 0;
+  /* to rank 0 only (the record's forces, which only the writer reads): the sums there, the other ranks keep
+   * their own partials; the scalars on every rank as above */
+  {
+    double f2[3 * NS], t2[3 * NS];
+    for (int i = 0; i < 3 * NS; i++) {
+      f2[i] = 0.25 * (rank + 1) + i;
+      t2[i] = -0.5 * rank * i;
+    }
+    msc_reduction r2;
+    memset(&r2, 0, sizeof r2);
+    r2.volume_liquid = 10.0 + rank;
+    r2.finite = true;
+    r2.force = f2;
+    r2.torque = t2;
+    if (msc_mpi_reduce_record_root(&r2, NS, MPI_COMM_WORLD, &err)) {
+      fprintf(stderr, "rank %d: %s\n", rank, err.message);
+      bad++;
+    } else {
+      double vl = 0;
+      for (int k = 0; k < ranks; k++) vl += 10.0 + k;
+      bad += r2.volume_liquid != vl;
+      for (int i = 0; i < 3 * NS; i++) {
+        double f = 0, t = 0;
+        for (int k = 0; k < ranks; k++) {
+          f += 0.25 * (k + 1) + i;
+          t += -0.5 * k * i;
+        }
+        if (rank == 0)
+          bad += f2[i] != f || t2[i] != t;
+        else
+          bad += f2[i] != 0.25 * (rank + 1) + i || t2[i] != -0.5 * rank * i;
+      }
+    }
+  }
   long all = 0;
   MPI_Allreduce(&bad, &all, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
   if (rank == 0) CHECK(all == 0, "reductions: %ld wrong over all ranks", all);

@@ -102,6 +102,15 @@ if(TARGET meniscus_mpi)
                    --rel 1e-10 --sums fields grains series stages clusters stress)
   set_tests_properties(mpi_ranks_owned_contact PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
                        SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env}")
+  # Many free grains (36, radius 4 cells, driven across the slab faces and the periodic wrap) in a coupled run:
+  # the DEM's ghost copies within an advance, the coupling partials sent only by ranks with links of a grain,
+  # the record's forces reduced to rank 0 (docs/scale-out.md section 4); bounds as the owned contact's; on 2
+  # and 4 ranks the run with the DEM state gathered every sub-step (MSC_MPI_DEM_GATHER_ONLY) is identical
+  add_test(NAME mpi_ranks_many_grains
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/ranks_identical.sh ${CMAKE_CURRENT_LIST_DIR}/specs/many-grains.json
+                   --rel 1e-10 --sums fields grains series stages clusters stress)
+  set_tests_properties(mpi_ranks_many_grains PROPERTIES LABELS "mpi" TIMEOUT 300 PROCESSORS 2
+                       SKIP_RETURN_CODE 77 ENVIRONMENT "${msc_ranks_env};MSC_RANKS_GATHER_ONLY_TOO=1")
   # Checkpoints over ranks: stopped by SIGUSR1 and resumed on 2 and 4 ranks from the set the manifest names (a
   # torn file of the next generation beside it is ignored), bit-identical to an uninterrupted run of the same
   # rank count; a set resumed on another rank count is refused (tests/mpi/ranks_checkpoint.sh)

@@ -61,6 +61,11 @@ typedef struct msc_reduction {
    * that does not fill it leaves it untouched. */
   double *force_coupling;
   double *torque_coupling;
+  /* Set by a caller that reads only the per-sphere arrays (the coupled step's DEM forces): a backend may then
+   * skip the lattice-wide sums above, which stay as the caller initialised them, and, when force_coupling is
+   * given, fill only force_coupling and torque_coupling. Every rank of a run sets the same value (collective
+   * backends skip their sums' messages together). */
+  bool forces_only;
 } msc_reduction;
 
 typedef struct msc_backend msc_backend; /* opaque, owned by the implementation */
@@ -132,6 +137,10 @@ typedef struct msc_backend_ops {
    * each grain and the gathers between ranks (msc_dem_set_ranks, docs/scale-out.md section 4); its reduce
    * then gives the coupling forces of a grain to its owner only. */
   int (*attach_dem)(msc_backend *b, struct msc_dem *dem, msc_error *err);
+  /* Optional; NULL: every process holds the record's values. A backend over ranks whose reduce hands the
+   * record's per-sphere forces to rank 0 only (the writer) gives every rank rank 0's v[0..n) (values derived
+   * from those forces: the equilibrium residual), so all take the same decisions. Collective. */
+  int (*share_root)(msc_backend *b, double *v, int n, msc_error *err);
 } msc_backend_ops;
 
 extern const msc_backend_ops msc_backend_cpu;

@@ -127,7 +127,25 @@ typedef struct msc_dem_ranks {
   /* collective over the ranks: all = the concatenation of every rank's mine (counts[r] bytes at displs[r]) */
   int (*allgatherv)(void *user, const void *mine, int n_mine, void *all, const int *counts, const int *displs,
                     msc_error *err);
+  /* Optional, all four or none: ghost copies within an advance (docs/scale-out.md section 4). With them, the
+   * sub-steps of msc_dem_advance before its last send each owned free grain's x, v, w only to the peers whose
+   * subdomain a ball of MSC_DEM_GHOST_REACH around it meets (before or after the drift: a copy left behind
+   * lies beyond the reach), the wall contacts in contact to every rank (sparse), and agree on the largest
+   * speed with allreduce_max; the last sub-step (and one that rebuilds the Verlet list) gathers as above.
+   * reaches: 1 when a ball of radius reach_si around x_si meets rank's subdomain (every rank answers alike).
+   * peers: the other ranks whose subdomains lie within reach_si of this rank's (symmetric), at most max.
+   * exchange: collective over the peers: n_send[k] bytes to peers[k]; from peers[k] recv[k] (malloc'd, the
+   * caller frees) of n_recv[k] bytes. allreduce_max: v[0..n) = its largest value over the ranks. */
+  int (*reaches)(void *user, const double x_si[3], double reach_si, int rank);
+  int (*peers)(void *user, double reach_si, int *out, int max);
+  int (*exchange)(void *user, int n_peers, const int *peers, const void *const *send, const int *n_send,
+                  void **recv, int *n_recv, msc_error *err);
+  int (*allreduce_max)(void *user, double *v, int n, msc_error *err);
 } msc_dem_ranks;
+/* The ghost reach in units of the largest radius, plus the Verlet skin: a partner in contact with an owned
+ * grain lies within 2 r_max of it, and the owned grain within r_max of its subdomain during an advance (a
+ * sub-step where one is farther gathers instead). */
+#define MSC_DEM_GHOST_REACH_RADII 3.0
 int msc_dem_set_ranks(msc_dem *d, const msc_dem_ranks *ranks, msc_error *err);
 /* The owner of each grain (n_grains), NULL without ranks. */
 const int *msc_dem_owners(const msc_dem *d);
@@ -135,6 +153,11 @@ const int *msc_dem_owners(const msc_dem *d);
  */
 long msc_dem_integrated(const msc_dem *d);
 long msc_dem_pairs_computed(const msc_dem *d);
+/* Bytes this rank sent for the grains since msc_dem_set_ranks: gathers over all ranks (a part sent to each of
+ * the other size - 1 ranks counts size - 1 times) and neighbour messages (ghosts); sub-steps done with
+ * neighbour messages. */
+void msc_dem_message_bytes(const msc_dem *d, long long *gather_bytes, long long *neighbour_bytes,
+                           long *ghost_steps);
 
 /* Packing generator (scene->packing): random insertion without overlap in a box, six walls, compaction with
  * gravity off and friction 0 by servo-controlled walls to the target porosity or confining stress (on a

@@ -35,6 +35,9 @@ typedef struct msc_mpi_halo_stats {
   double step_seconds;     /* wall time in the steps since create (MPI_Wtime) */
   double wait_seconds;     /* of which waiting for the step's messages (MPI_Waitall): the part not hidden */
   long steps;              /* steps since create, on more than one rank */
+  size_t mask_bytes_sent;  /* bytes of interface flags this rank sent for the last change_volume's mask */
+  size_t coupling_bytes_sent; /* bytes of grain force partials this rank sent to owners, last coupling step */
+  size_t coupling_bytes_dense; /* what every grain's partials to its owner would have been (session 6) */
 } msc_mpi_halo_stats;
 
 extern const msc_backend_ops msc_backend_mpi_cpu;

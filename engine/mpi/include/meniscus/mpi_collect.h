@@ -18,6 +18,10 @@ extern "C" {
  * the logical and of `finite`. Every rank ends with bit-identical values, so stage decisions taken from them
  * agree: the scalars are gathered and summed in rank order, the arrays reduced to rank 0 and broadcast. */
 int msc_mpi_reduce_record(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err);
+/* The same, but the arrays are summed on rank 0 only (MPI_Reduce, no broadcast: the writer is the one rank
+ * that reads them); the other ranks' arrays keep their own partials. The scalars reach every rank as above.
+ */
+int msc_mpi_reduce_record_root(msc_reduction *r, int n_spheres, MPI_Comm comm, msc_error *err);
 
 /* Gathers the owned cells of `local` (a padded field of d's subdomain of this rank, ncomp interleaved
  * doubles per cell: local[ncomp * msc_padded_idx(...) + k]) into `global` on rank `root`: ncomp doubles per
