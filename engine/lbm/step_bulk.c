@@ -1,68 +1,19 @@
 /* The bulk fast path of the CPU step (step_bulk.h, docs/model.md section 12): the kernels of
- * step_bulk_kernel.h instantiated for 1, 2 (SSE2), 4 (AVX2) and 8 (AVX-512F) lanes, chosen at run time from
- * what the CPU has. The instruction sets change only how many cells one instruction updates, never the
- * arithmetic (no FMA), so every variant gives the same bits. */
-#include <immintrin.h>
+ * step_bulk_kernel.h instantiated for 1 lane (here), 2 (SSE2), 4 (AVX2) and 8 (AVX-512F) lanes (one file
+ * each, step_bulk_isa.h), chosen at run time from what the CPU has. The instruction sets change only how many
+ * cells one instruction updates, never the arithmetic (no FMA), so every variant gives the same bits. */
 #include <math.h>
 #include <stdint.h>
 
 #include "lbm/lattice.h"
-#include "lbm/step_bulk.h"
+#include "lbm/step_bulk_isa.h"
 
-/* sources of the populations that cross the x boundary into the row ends (wrap or bounce-back) */
-typedef struct bk_ends {
-  const double *g0[27], *h0[15]; /* into x = 0, directions with e_x = +1 (NULL for the others) */
-  const double *g1[27], *h1[15]; /* into x = nx - 1, directions with e_x = -1 */
-  unsigned lwall;                /* bit a: the link x -> x + e_a crosses a y or z wall face (whole row) */
-  bool xwall0, xwall1;           /* the links with e_x = -1 from x = 0 / e_x = +1 from x = nx - 1 do */
-} bk_ends;
-
-/* 1 lane: runs shorter than a block */
+/* 1 lane: runs shorter than a block (msc_lbm_bulk_run_s1, shared by every instance) */
 #define BK_V 1
 #define BK_SUFFIX s1
 #define BK_TARGET
 #define BK_SQRT(v) ((VD){sqrt((v)[0])})
 #include "lbm/step_bulk_kernel.h"
-#undef BK_SQRT
-#undef BK_TARGET
-#undef BK_SUFFIX
-#undef BK_V
-
-#define BK_SHORT bk_run_s1
-
-#define BK_V 2
-#define BK_SUFFIX sse2
-#define BK_TARGET
-#define BK_SQRT(v) ((VD)_mm_sqrt_pd((__m128d)(v)))
-#include "lbm/step_bulk_kernel.h"
-#undef BK_SQRT
-#undef BK_TARGET
-#undef BK_SUFFIX
-#undef BK_V
-
-#define BK_V 4
-#define BK_SUFFIX avx2
-#define BK_TARGET __attribute__((target("avx2")))
-#define BK_SQRT(v) ((VD)_mm256_sqrt_pd((__m256d)(v)))
-#include "lbm/step_bulk_kernel.h"
-#undef BK_SQRT
-#undef BK_TARGET
-#undef BK_SUFFIX
-#undef BK_V
-
-#define BK_V 8
-#define BK_SQRT(v) ((VD)_mm512_sqrt_pd((__m512d)(v)))
-#define BK_STREAM(p, v) _mm512_stream_pd((p), (__m512d)(v))
-#define BK_SUFFIX avx512
-#define BK_TARGET __attribute__((target("avx512f")))
-#include "lbm/step_bulk_kernel.h"
-#undef BK_STREAM
-#undef BK_SQRT
-#undef BK_TARGET
-#undef BK_SUFFIX
-#undef BK_V
-
-#undef BK_SHORT
 
 bool msc_lbm_bulk_supported(int variant) {
   __builtin_cpu_init();
@@ -135,13 +86,13 @@ static void bulk_row(const msc_bulk *bk, int y, int z, const double *gs, double 
                      double *hd, double *phi) {
   switch (bk->variant) {
   case MSC_LBM_KERNEL_AVX512:
-    bk_row_avx512(bk, y, z, gs, gd, hs, hd, phi);
+    msc_lbm_bulk_row_avx512(bk, y, z, gs, gd, hs, hd, phi);
     break;
   case MSC_LBM_KERNEL_AVX2:
-    bk_row_avx2(bk, y, z, gs, gd, hs, hd, phi);
+    msc_lbm_bulk_row_avx2(bk, y, z, gs, gd, hs, hd, phi);
     break;
   default:
-    bk_row_sse2(bk, y, z, gs, gd, hs, hd, phi);
+    msc_lbm_bulk_row_sse2(bk, y, z, gs, gd, hs, hd, phi);
     break;
   }
 }

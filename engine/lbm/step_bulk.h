@@ -24,10 +24,13 @@ enum {
   MSC_LBM_KERNEL_AVX512_STREAM = 5
 };
 
-/* Streaming (non-temporal) stores pay off only when the populations written in one sweep are far beyond the
+/* Streaming (non-temporal) stores pay off only when the populations written in one sweep are beyond the
  * last-level cache: measured on the 2-core AMD EPYC of bench/RESULTS.md (2026-12-12, session 3), D3Q19 +
- * D3Q7 at 128^3 (318 + 117 MB per buffer) +10..25 %, at 64^3 (40 + 15 MB) 0..-20 % */
-#define MSC_LBM_BULK_STREAM_MIN_BYTES ((size_t)128 << 20)
+ * D3Q7 at 128^3 (318 + 117 MB per buffer) +10..25 %, at 64^3 (40 + 15 MB) 0..-20 %. With the AVX-512
+ * prefetch of session 7 (2026-12-25, one thread, MLUPS per CPU second, ordinary -> streaming): D3Q19 + D3Q7
+ * 64^3 (54.5 MB) +7..10 %, 56^3 (36.5 MB) -3 %, 48^3 (23 MB) -15 %, 32^3 -40 %; D3Q19 alone 64^3 (39.8 MB)
+ * 0..+9 %, 56^3 (26.7 MB) -20 %: from 48 MiB on. */
+#define MSC_LBM_BULK_STREAM_MIN_BYTES ((size_t)48 << 20)
 
 /* Per-sweep context of the bulk path (built before the parallel loop, read-only inside it). */
 typedef struct msc_bulk {

@@ -1,10 +1,14 @@
 /* One instance of the bulk kernels of step_bulk.c, BK_V cells along x per block (GCC vector extensions).
- * Included by step_bulk.c once per instruction set with:
+ * Included once per instruction set (step_bulk.c: 1 lane; step_bulk_sse2/avx2/avx512.c), after
+ * step_bulk_isa.h, with:
  *   BK_V       lanes (1, 2, 4, 8)
  *   BK_SUFFIX  name suffix of this instance
  *   BK_TARGET  function attributes (target ISA) or empty
  *   BK_SQRT(v) lane-wise correctly rounded square root of a vector
  *   BK_SHORT   (BK_V > 1) the 1-lane row-run function, for runs shorter than BK_V
+ *   BK_STREAM(p, v)  (optional) streaming store of a vector
+ *   BK_PREFETCH      (optional) software prefetch distance of the pulled rows, in doubles
+ * BK_V = 1 defines msc_lbm_bulk_run_s1, BK_V > 1 msc_lbm_bulk_row_<BK_SUFFIX> (step_bulk_isa.h).
  *
  * Bit-identity with step.c (cell_update of a cell without solid neighbours, with or without the link force
  * of cell_forces_moments): every expression below is the expression of the reference with the same
@@ -167,6 +171,12 @@ BK_FN(bk_block_)(const msc_bulk *bk, const int Q, const int QP, const bool mrt, 
   const double cs2 = 1.0 / 3.0;
   VD phi = {0}, grad[3] = {{0}, {0}, {0}}, lap = {0};
   VD dphi[27]; /* LINK: link_dphi of step.c, phi(x + e_a) - phi(x) */
+#ifdef BK_PREFETCH
+  /* software prefetch of the pulled g and h rows BK_PREFETCH doubles ahead (integer address arithmetic: the
+   * address may lie past the end of the buffer, where a prefetch does nothing) */
+  for (int a = 0; a < Q; a++) __builtin_prefetch((const void *)((uintptr_t)(gp[a] + x) + 8 * BK_PREFETCH));
+  for (int a = 0; a < QP; a++) __builtin_prefetch((const void *)((uintptr_t)(hp[a] + x) + 8 * BK_PREFETCH));
+#endif
   if (two) {
     /* grad_lap (docs/model.md section 4) */
     const double *ph = bk->phi + pc;
@@ -382,9 +392,16 @@ BK_TARGET static inline __attribute__((always_inline)) void BK_FN(bk_phi_block_)
  * the previous one when BK_V does not divide len (it recomputes a few cells from the same, unchanged source
  * populations, so it writes the same values). at0: the run starts at x = 0; at1: it ends at x = nx - 1.
  * phi != NULL: gather phi instead of colliding. */
-BK_TARGET static void BK_FN(bk_run_)(const msc_bulk *bk, const double *const *gp, const double *const *hp,
-                                     const bk_ends *ends, bool at0, bool at1, size_t x, size_t c, size_t pc,
-                                     int len, double *gd, double *hd, double *phi) {
+#if BK_V == 1
+#define BK_RUN msc_lbm_bulk_run_s1
+#define BK_RUN_LINK /* external: the short runs of every instance (step_bulk_isa.h) */
+#else
+#define BK_RUN BK_FN(bk_run_)
+#define BK_RUN_LINK static
+#endif
+BK_RUN_LINK BK_TARGET void BK_RUN(const msc_bulk *bk, const double *const *gp, const double *const *hp,
+                                  const bk_ends *ends, bool at0, bool at1, size_t x, size_t c, size_t pc,
+                                  int len, double *gd, double *hd, double *phi) {
   const size_t last = (size_t)(len - BK_V);
   /* fix bits of the block at i: the first block holds x = 0 in lane 0, the last one x = nx - 1 in lane V-1 */
 #define BK_FIX(i) ((at0 && (i) == 0 ? 1 : 0) | (at1 && (i) == last ? 2 : 0))
@@ -444,8 +461,8 @@ BK_TARGET static void BK_FN(bk_run_)(const msc_bulk *bk, const double *const *gp
  * contiguous row (or the cell's own opposite population at a wall face), except for the populations that
  * cross the x boundary into x = 0 and x = nx - 1 (bk_ends). Runs of such cells shorter than BK_V go through
  * the 1-lane instance. */
-BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const double *gs, double *gd,
-                                     const double *hs, double *hd, double *phi) {
+BK_TARGET void BK_CAT(msc_lbm_bulk_row_, BK_SUFFIX)(const msc_bulk *bk, int y, int z, const double *gs,
+                                                    double *gd, const double *hs, double *hd, double *phi) {
   const int nx = bk->nx, q = phi ? 0 : bk->q, qp = bk->qp;
   const size_t n = bk->n;
   const size_t row = (size_t)nx * ((size_t)y + (size_t)bk->ny * (size_t)z);
@@ -453,37 +470,41 @@ BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const dou
   const int *nbx = bk->nbr[0], *nby = bk->nbr[1] + 3 * y, *nbz = bk->nbr[2] + 3 * z;
   const double *gp[27], *hp[15];
   bk_ends ends;
-  /* source of direction e into cell (x, y, z) when x - e_x is found through the neighbour table */
-#define BK_SRC(buf, a, ao, e, xc)                                                                            \
-  (nbx[3 * (xc) + 1 - (e)[0]] < 0 || nby[1 - (e)[1]] < 0 || nbz[1 - (e)[2]] < 0                              \
-       ? (buf) + (size_t)(ao)*n + row + (size_t)(xc)                                                         \
-       : (buf) + (size_t)(a)*n + (size_t)nbx[3 * (xc) + 1 - (e)[0]] +                                        \
-             (size_t)nx * ((size_t)nby[1 - (e)[1]] + (size_t)bk->ny * (size_t)nbz[1 - (e)[2]]))
-  for (int a = 0; a < q; a++) {
-    const int *e = bk->e[a];
-    const int sy = nby[1 - e[1]], sz = nbz[1 - e[2]];
-    gp[a] = sy < 0 || sz < 0
-                ? gs + (size_t)bk->opp[a] * n + row
-                : gs + (size_t)a * n + (size_t)nx * ((size_t)sy + (size_t)bk->ny * (size_t)sz) - e[0];
-    ends.g0[a] = e[0] > 0 ? BK_SRC(gs, a, bk->opp[a], e, 0) : NULL;
-    ends.g1[a] = e[0] < 0 ? BK_SRC(gs, a, bk->opp[a], e, nx - 1) : NULL;
-  }
-  /* links of this row that cross a wall face (the link force: no density jump there, link_dphi of step.c) */
+  /* Source rows: the populations streamed into (x, y, z) along e come from row (y - e_y, z - e_z), or, beyond
+   * a wall face, from the cell's own opposite population (halfway bounce-back), the same sources as pull_slow
+   * of step.c. srow: the cell index of x = 0 of row (y - e_y, z - e_z), -1 beyond a wall face, for the 9
+   * (e_y, e_z); looking the neighbour tables up per direction instead took 21 % of the two-phase step's time
+   * at 24^3 (one thread, perf). wall: bit 3 (1 + e_y) + 1 + e_z, the link towards (y + e_y, z + e_z) crosses
+   * a wall face (the link force: no density jump there, link_dphi of step.c). */
+  ptrdiff_t srow[3][3];
+  unsigned wall = 0;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      const int sy = nby[2 - i], sz = nbz[2 - j];
+      srow[i][j] = sy < 0 || sz < 0 ? -1 : (ptrdiff_t)nx * (sy + (ptrdiff_t)bk->ny * sz);
+      if (nby[i] < 0 || nbz[j] < 0) wall |= 1u << (3 * i + j);
+    }
+  /* x - e_x of the row ends: x = -1 (into x = 0, e_x = +1) and x = nx (into x = nx - 1, e_x = -1) */
+  const int sx0 = nbx[0], sx1 = nbx[3 * (nx - 1) + 2];
   ends.lwall = 0;
-  for (int a = 0; a < q; a++)
-    if (nby[1 + bk->e[a][1]] < 0 || nbz[1 + bk->e[a][2]] < 0) ends.lwall |= 1u << a;
-  ends.xwall0 = nbx[0] < 0;                /* x = 0: the links with e_x = -1 */
-  ends.xwall1 = nbx[3 * (nx - 1) + 2] < 0; /* x = nx - 1: the links with e_x = +1 */
-  for (int a = 0; a < qp; a++) {
-    const int *e = bk->ep[a];
-    const int sy = nby[1 - e[1]], sz = nbz[1 - e[2]];
-    hp[a] = sy < 0 || sz < 0
-                ? hs + (size_t)bk->oppp[a] * n + row
-                : hs + (size_t)a * n + (size_t)nx * ((size_t)sy + (size_t)bk->ny * (size_t)sz) - e[0];
-    ends.h0[a] = e[0] > 0 ? BK_SRC(hs, a, bk->oppp[a], e, 0) : NULL;
-    ends.h1[a] = e[0] < 0 ? BK_SRC(hs, a, bk->oppp[a], e, nx - 1) : NULL;
+  ends.xwall0 = sx0 < 0; /* x = 0: the links with e_x = -1 */
+  ends.xwall1 = sx1 < 0; /* x = nx - 1: the links with e_x = +1 */
+#define BK_SOURCES(ptr, e0list, e1list, buf, ne, ev, oppv)                                                   \
+  for (int a = 0; a < (ne); a++) {                                                                           \
+    const int *e = (ev)[a];                                                                                  \
+    const ptrdiff_t rs = srow[1 + e[1]][1 + e[2]];                                                           \
+    const double *own = (buf) + (size_t)(oppv)[a] * n + row; /* bounce-back at a wall face */                \
+    (ptr)[a] = rs < 0 ? own : (buf) + (size_t)a * n + (size_t)rs - e[0];                                     \
+    (e0list)[a] = e[0] <= 0 ? NULL : rs < 0 || sx0 < 0 ? own : (buf) + (size_t)a * n + (size_t)(rs + sx0);   \
+    (e1list)[a] = e[0] >= 0           ? NULL                                                                 \
+                  : rs < 0 || sx1 < 0 ? own + (nx - 1)                                                       \
+                                      : (buf) + (size_t)a * n + (size_t)(rs + sx1);                          \
   }
-#undef BK_SRC
+  BK_SOURCES(gp, ends.g0, ends.g1, gs, q, bk->e, bk->opp)
+  BK_SOURCES(hp, ends.h0, ends.h1, hs, qp, bk->ep, bk->oppp)
+#undef BK_SOURCES
+  for (int a = 0; a < q; a++)
+    if (wall >> (3 * (1 + bk->e[a][1]) + 1 + bk->e[a][2]) & 1u) ends.lwall |= 1u << a;
   int x = 0;
   while (x < nx) {
     if (bk->kind && bk->kind[row + (size_t)x] != MSC_CELL_FLUID) {
@@ -496,16 +517,20 @@ BK_TARGET static void BK_FN(bk_row_)(const msc_bulk *bk, int y, int z, const dou
     else
       e = nx;
     const int len = e - x;
-    if (len >= BK_V) BK_FN(bk_run_)
-    (bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd, hd, phi);
-    else BK_SHORT(bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd,
-                  hd, phi);
+    if (len >= BK_V)
+      BK_RUN(bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd, hd,
+             phi);
+    else
+      BK_SHORT(bk, gp, hp, &ends, x == 0, e == nx, (size_t)x, row + (size_t)x, prow + (size_t)x, len, gd, hd,
+               phi);
     x = e;
   }
   _mm_sfence(); /* order the streaming stores before the sweep's closing barrier */
 }
 #endif
 
+#undef BK_RUN_LINK
+#undef BK_RUN
 #undef COLLIDE
 #undef SUM3
 #undef ACC
