@@ -29,77 +29,6 @@ typedef struct link_terms {
   double flux[3];     /* the viscous flux K = N + Q of the exchange (top of file): taken at the node */
 } link_terms;
 
-/* the link quantities of direction a evaluated with the state of fluid cell c */
-static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, const double uw[3],
-                     link_terms *t) {
-  const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
-            z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
-  const double e[3] = {v->e[a][0], v->e[a][1], v->e[a][2]};
-  double pstar, u[3], pineq[6], phi = 0, grad[3] = {0, 0, 0}, lap = 0;
-  msc_lbm_cell_macro(b, c, x, y, z, &pstar, u, pineq);
-  if (b->two_phase) {
-    phi = b->phi[msc_lbm_pad(b, x, y, z)];
-    msc_lbm_grad_phi(b, x, y, z, grad, &lap);
-  }
-  const double rho = msc_lbm_rho(b, phi);
-  const double wq = 2.0 * v->w[a] / v->cs2;
-  const double g_out = b->g[b->cur][(size_t)a * b->n + c];
-  const double g_in = g_out - wq * (e[0] * uw[0] + e[1] * uw[1] + e[2] * uw[2]);
-  /* pressure p = p* rho cs2 and viscous stress sigma = -rho (1 - omega/2) Pi_neq (docs/model.md 3.4) */
-  const double p = pstar * rho * v->cs2;
-  const double pc = fmin(fmax(phi, 0.0), 1.0);
-  double nu = b->lat.nu_liquid_lat;
-  if (b->two_phase) {
-    const double mu_l = b->lat.rho_liquid_lat * b->lat.nu_liquid_lat,
-                 mu_g = b->lat.rho_gas_lat * b->lat.nu_gas_lat;
-    const double mu = b->lat.viscosity_interpolation == MSC_VISC_HARMONIC
-                          ? 1.0 / ((1 - pc) / mu_g + pc / mu_l)
-                          : mu_g + pc * (mu_l - mu_g);
-    nu = mu / rho;
-  }
-  const double omega = 1.0 / (3.0 * nu + 0.5);
-  const double sv = -rho * (1.0 - 0.5 * omega);
-  const double sig[3][3] = {{sv * pineq[0], sv * pineq[3], sv * pineq[4]},
-                            {sv * pineq[3], sv * pineq[1], sv * pineq[5]},
-                            {sv * pineq[4], sv * pineq[5], sv * pineq[2]}};
-  const double beta = b->lat.beta_lat, kappa = b->lat.kappa_lat;
-  const double g2 = grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2];
-  const double psi = b->two_phase ? beta * phi * phi * (1 - phi) * (1 - phi) + 0.5 * kappa * g2 : 0.0;
-  const double ge = grad[0] * e[0] + grad[1] * e[1] + grad[2] * e[2];
-  /* the viscous flux: slip e.(u - u_w), and the non-equilibrium second moment of the post-collision
-   * populations the exchange is made of (from g* itself: the pulled state that gives Pi_neq is one step
-   * later, which differs where the fluid accelerates) */
-  const double eu = e[0] * (u[0] - uw[0]) + e[1] * (u[1] - uw[1]) + e[2] * (u[2] - uw[2]);
-  double p0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0}; /* m2: xx yy zz xy xz yz */
-  for (int q = 0; q < v->q; q++) {
-    const double gq = b->g[b->cur][(size_t)q * b->n + c];
-    const double ex = v->e[q][0], ey = v->e[q][1], ez = v->e[q][2];
-    p0 += gq;
-    m1[0] += ex * gq, m1[1] += ey * gq, m1[2] += ez * gq;
-    m2[0] += ex * ex * gq, m2[1] += ey * ey * gq, m2[2] += ez * ez * gq;
-    m2[3] += ex * ey * gq, m2[4] += ex * ez * gq, m2[5] += ey * ez * gq;
-  }
-  const double an[6] = {m2[0] - p0 * v->cs2 - m1[0] * m1[0],
-                        m2[1] - p0 * v->cs2 - m1[1] * m1[1],
-                        m2[2] - p0 * v->cs2 - m1[2] * m1[2],
-                        m2[3] - m1[0] * m1[1],
-                        m2[4] - m1[0] * m1[2],
-                        m2[5] - m1[1] * m1[2]};
-  const double eAe = e[0] * e[0] * an[0] + e[1] * e[1] * an[1] + e[2] * e[2] * an[2] +
-                     2.0 * (e[0] * e[1] * an[3] + e[0] * e[2] * an[4] + e[1] * e[2] * an[5]);
-  const double qneq = eAe - v->cs2 * (an[0] + an[1] + an[2]);
-  const double kf = rho * (wq * eu + v->w[a] / (v->cs2 * v->cs2) * qneq);
-  for (int d = 0; d < 3; d++) {
-    const double me = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
-    t->flux[d] = kf * e[d];
-    const double cap = wq * (kappa * grad[d] * ge - psi * e[d]);
-    t->total[d] = me + cap;
-    t->exchange[d] = me;
-    t->pressure[d] = wq * p * e[d];
-    t->viscous[d] = -wq * (sig[d][0] * e[0] + sig[d][1] * e[1] + sig[d][2] * e[2]);
-  }
-}
-
 /* The two link terms the coupling force is made of, as terms_at computes them (same operations, so the
  * coupling force is bit for bit the full path's): the momentum exchange me and me + the capillary stress. No
  * moments of the cell are needed, which is what makes the coupled step's per-step force cheap. */
@@ -124,6 +53,66 @@ static void exchange_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, 
   for (int d = 0; d < 3; d++) {
     me[d] = rho * ((g_out + g_in) * e[d] - (g_out - g_in) * uw[d]);
     total[d] = me[d] + wq * (kappa * grad[d] * ge - psi * e[d]);
+  }
+}
+
+/* the link quantities of direction a evaluated with the state of fluid cell c: the exchange and capillary
+ * terms of exchange_at, and the pressure, viscous stress and viscous flux from the cell's moments */
+static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, const double uw[3],
+                     link_terms *t) {
+  exchange_at(b, v, c, a, uw, t->exchange, t->total);
+  const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
+            z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
+  const double e[3] = {v->e[a][0], v->e[a][1], v->e[a][2]};
+  double pstar, u[3], pineq[6];
+  msc_lbm_cell_macro(b, c, x, y, z, &pstar, u, pineq);
+  const double phi = b->two_phase ? b->phi[msc_lbm_pad(b, x, y, z)] : 0;
+  const double rho = msc_lbm_rho(b, phi);
+  const double wq = 2.0 * v->w[a] / v->cs2;
+  /* pressure p = p* rho cs2 and viscous stress sigma = -rho (1 - omega/2) Pi_neq (docs/model.md 3.4) */
+  const double p = pstar * rho * v->cs2;
+  const double pc = fmin(fmax(phi, 0.0), 1.0);
+  double nu = b->lat.nu_liquid_lat;
+  if (b->two_phase) {
+    const double mu_l = b->lat.rho_liquid_lat * b->lat.nu_liquid_lat,
+                 mu_g = b->lat.rho_gas_lat * b->lat.nu_gas_lat;
+    const double mu = b->lat.viscosity_interpolation == MSC_VISC_HARMONIC
+                          ? 1.0 / ((1 - pc) / mu_g + pc / mu_l)
+                          : mu_g + pc * (mu_l - mu_g);
+    nu = mu / rho;
+  }
+  const double omega = 1.0 / (3.0 * nu + 0.5);
+  const double sv = -rho * (1.0 - 0.5 * omega);
+  const double sig[3][3] = {{sv * pineq[0], sv * pineq[3], sv * pineq[4]},
+                            {sv * pineq[3], sv * pineq[1], sv * pineq[5]},
+                            {sv * pineq[4], sv * pineq[5], sv * pineq[2]}};
+  /* the viscous flux: slip e.(u - u_w), and the non-equilibrium second moment of the post-collision
+   * populations the exchange is made of (from g* itself: the pulled state that gives Pi_neq is one step
+   * later, which differs where the fluid accelerates) */
+  const double eu = e[0] * (u[0] - uw[0]) + e[1] * (u[1] - uw[1]) + e[2] * (u[2] - uw[2]);
+  double p0 = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0}; /* m2: xx yy zz xy xz yz */
+  for (int q = 0; q < v->q; q++) {
+    const double gq = b->g[b->cur][(size_t)q * b->n + c];
+    const double ex = v->e[q][0], ey = v->e[q][1], ez = v->e[q][2];
+    p0 += gq;
+    m1[0] += ex * gq, m1[1] += ey * gq, m1[2] += ez * gq;
+    m2[0] += ex * ex * gq, m2[1] += ey * ey * gq, m2[2] += ez * ez * gq;
+    m2[3] += ex * ey * gq, m2[4] += ex * ez * gq, m2[5] += ey * ez * gq;
+  }
+  const double an[6] = {m2[0] - p0 * v->cs2 - m1[0] * m1[0],
+                        m2[1] - p0 * v->cs2 - m1[1] * m1[1],
+                        m2[2] - p0 * v->cs2 - m1[2] * m1[2],
+                        m2[3] - m1[0] * m1[1],
+                        m2[4] - m1[0] * m1[2],
+                        m2[5] - m1[1] * m1[2]};
+  const double eAe = e[0] * e[0] * an[0] + e[1] * e[1] * an[1] + e[2] * e[2] * an[2] +
+                     2.0 * (e[0] * e[1] * an[3] + e[0] * e[2] * an[4] + e[1] * e[2] * an[5]);
+  const double qneq = eAe - v->cs2 * (an[0] + an[1] + an[2]);
+  const double kf = rho * (wq * eu + v->w[a] / (v->cs2 * v->cs2) * qneq);
+  for (int d = 0; d < 3; d++) {
+    t->flux[d] = kf * e[d];
+    t->pressure[d] = wq * p * e[d];
+    t->viscous[d] = -wq * (sig[d][0] * e[0] + sig[d][1] * e[1] + sig[d][2] * e[2]);
   }
 }
 
