@@ -36,7 +36,8 @@ const tiny = JSON.parse(fs.readFileSync(path.join(src, 'tests/server/specs/tiny.
 // tiny.json with a plain run of N steps in front: a few seconds (progress visible), or until cancelled
 const leadingRun = (steps, name) => ({ ...tiny, name, protocol: [{ stage: 'run', steps }, ...tiny.protocol] });
 const medium = leadingRun(800, 'browser-medium');
-const slow = leadingRun(100000000, 'browser-slow');
+// a fixed run this long at R < 10 cells is refused with the standard interface force (docs/stability.md Owed 14)
+const slow = { ...leadingRun(100000000, 'browser-slow'), numerics: { ...(tiny.numerics || {}), interface_force: 'link' } };
 
 // ---- the daemon ---------------------------------------------------------------------------------
 

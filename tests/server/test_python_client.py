@@ -39,6 +39,9 @@ def slow_spec():
     s = copy.deepcopy(TINY)
     s["name"] = "tiny-slow"
     s["protocol"].insert(0, {"stage": "run", "steps": 100000000})
+    # a fixed run this long at R < 10 cells is refused with the standard interface force (docs/stability.md
+    # Owed 14: its growing mode); the link force has none
+    s.setdefault("numerics", {})["interface_force"] = "link"
     return s
 
 
