@@ -116,6 +116,35 @@ static void terms_at(const msc_lbm *b, const msc_velset *v, size_t c, int a, con
   }
 }
 
+/* Link k of sphere s: its wall point xb (whole-lattice coordinates, for mpi), the wall velocity there, and
+ * the fluid cell behind the link's fluid node (x_f - e_a) when there is one (*back; false: none). */
+static bool link_geometry(const msc_lbm *b, const msc_velset *v, int s, size_t k, double xb[3], double uw[3],
+                          size_t *back) {
+  const size_t c = b->links[k].cell;
+  const int a = b->links[k].a;
+  const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
+            z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
+  xb[0] = msc_lbm_pos(b, 0, x) + 0.5 * v->e[a][0];
+  xb[1] = msc_lbm_pos(b, 1, y) + 0.5 * v->e[a][1];
+  xb[2] = msc_lbm_pos(b, 2, z) + 0.5 * v->e[a][2];
+  msc_lbm_wall_velocity(b, s, xb, uw);
+  const int bx = b->nbr[0][3 * x + 1 - v->e[a][0]], by = b->nbr[1][3 * y + 1 - v->e[a][1]],
+            bz = b->nbr[2][3 * z + 1 - v->e[a][2]];
+  if (bx < 0 || by < 0 || bz < 0) return false;
+  *back = msc_lbm_idx(b, bx, by, bz);
+  return b->kind[*back] != MSC_CELL_SOLID;
+}
+
+/* M += (xb - centre) x f, the arm by the minimum image (mpi: the whole lattice's period) */
+static void add_torque(const msc_lbm *b, const msc_solid_sphere *sp, const double xb[3], const double f[3],
+                       double M[3]) {
+  double r[3];
+  for (int d = 0; d < 3; d++) r[d] = msc_lbm_min_image(b, d, xb[d] - sp->center[d]);
+  M[0] += r[1] * f[2] - r[2] * f[1];
+  M[1] += r[2] * f[0] - r[0] * f[2];
+  M[2] += r[0] * f[1] - r[1] * f[0];
+}
+
 /* forces_only with coupling arrays (backend.h): the coupling force and torque alone */
 static void sphere_coupling_forces(msc_lbm *b, msc_reduction *out) {
   msc_velset v;
@@ -126,21 +155,10 @@ static void sphere_coupling_forces(msc_lbm *b, msc_reduction *out) {
     for (size_t k = b->link_start[s]; k < b->link_start[s + 1]; k++) {
       const size_t c = b->links[k].cell;
       const int a = b->links[k].a;
-      const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
-                z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
-      const double xb[3] = {msc_lbm_pos(b, 0, x) + 0.5 * v.e[a][0], msc_lbm_pos(b, 1, y) + 0.5 * v.e[a][1],
-                            msc_lbm_pos(b, 2, z) + 0.5 * v.e[a][2]};
-      double uw[3], me0[3], tot0[3], lc[3];
-      msc_lbm_wall_velocity(b, s, xb, uw);
-      exchange_at(b, &v, c, a, uw, me0, tot0);
-      const int bx = b->nbr[0][3 * x + 1 - v.e[a][0]], by = b->nbr[1][3 * y + 1 - v.e[a][1]],
-                bz = b->nbr[2][3 * z + 1 - v.e[a][2]];
-      bool back_fluid = bx >= 0 && by >= 0 && bz >= 0;
+      double xb[3], uw[3], me0[3], tot0[3], lc[3];
       size_t cb = 0;
-      if (back_fluid) {
-        cb = msc_lbm_idx(b, bx, by, bz);
-        back_fluid = b->kind[cb] != MSC_CELL_SOLID;
-      }
+      const bool back_fluid = link_geometry(b, &v, s, k, xb, uw, &cb);
+      exchange_at(b, &v, c, a, uw, me0, tot0);
       if (back_fluid) {
         double me1[3], tot1[3];
         exchange_at(b, &v, cb, a, uw, me1, tot1);
@@ -152,11 +170,7 @@ static void sphere_coupling_forces(msc_lbm *b, msc_reduction *out) {
         for (int d = 0; d < 3; d++) lc[d] = tot0[d];
       }
       for (int d = 0; d < 3; d++) Fc[d] += lc[d];
-      double r[3];
-      for (int d = 0; d < 3; d++) r[d] = msc_lbm_min_image(b, d, xb[d] - sp->center[d]);
-      Mc[0] += r[1] * lc[2] - r[2] * lc[1];
-      Mc[1] += r[2] * lc[0] - r[0] * lc[2];
-      Mc[2] += r[0] * lc[1] - r[1] * lc[0];
+      add_torque(b, sp, xb, lc, Mc);
     }
     for (int d = 0; d < 3; d++) {
       out->force_coupling[3 * s + d] = Fc[d];
@@ -181,23 +195,12 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
     for (size_t k = b->link_start[s]; k < b->link_start[s + 1]; k++) {
       const size_t c = b->links[k].cell;
       const int a = b->links[k].a;
-      const int x = (int)(c % (size_t)b->nx), y = (int)((c / (size_t)b->nx) % (size_t)b->ny),
-                z = (int)(c / ((size_t)b->nx * (size_t)b->ny));
-      const double xb[3] = {msc_lbm_pos(b, 0, x) + 0.5 * v.e[a][0], msc_lbm_pos(b, 1, y) + 0.5 * v.e[a][1],
-                            msc_lbm_pos(b, 2, z) + 0.5 * v.e[a][2]}; /* mpi: whole-lattice coordinates */
-      double uw[3];
-      msc_lbm_wall_velocity(b, s, xb, uw);
+      double xb[3], uw[3];
+      size_t cb = 0;
+      const bool back_fluid = link_geometry(b, &v, s, k, xb, uw, &cb);
       link_terms t0, t1;
       terms_at(b, &v, c, a, uw, &t0);
       /* linear extrapolation to the wall point along the link: 3/2 L(x_f) - 1/2 L(x_f - e_a) */
-      const int bx = b->nbr[0][3 * x + 1 - v.e[a][0]], by = b->nbr[1][3 * y + 1 - v.e[a][1]],
-                bz = b->nbr[2][3 * z + 1 - v.e[a][2]];
-      bool back_fluid = bx >= 0 && by >= 0 && bz >= 0;
-      size_t cb = 0;
-      if (back_fluid) {
-        cb = msc_lbm_idx(b, bx, by, bz);
-        back_fluid = b->kind[cb] != MSC_CELL_SOLID;
-      }
       link_terms lt = t0;
       double lc[3] = {t0.total[0], t0.total[1], t0.total[2]};
       if (back_fluid) {
@@ -219,16 +222,8 @@ void msc_lbm_sphere_forces(msc_lbm *b, msc_reduction *out) {
         Fv[d] += lt.viscous[d];
         Fc[d] += lc[d];
       }
-      double r[3];
-      for (int d = 0; d < 3; d++) {
-        r[d] = msc_lbm_min_image(b, d, xb[d] - sp->center[d]); /* mpi: the whole lattice's period */
-      }
-      M[0] += r[1] * lt.total[2] - r[2] * lt.total[1];
-      M[1] += r[2] * lt.total[0] - r[0] * lt.total[2];
-      M[2] += r[0] * lt.total[1] - r[1] * lt.total[0];
-      Mc[0] += r[1] * lc[2] - r[2] * lc[1];
-      Mc[1] += r[2] * lc[0] - r[0] * lc[2];
-      Mc[2] += r[0] * lc[1] - r[1] * lc[0];
+      add_torque(b, sp, xb, lt.total, M);
+      add_torque(b, sp, xb, lc, Mc);
     }
     for (int d = 0; d < 3; d++) {
       out->force[3 * s + d] = F[d];
