@@ -61,6 +61,22 @@ static long gather_case(const int n[3], const int parts[3], int ncomp, int rank,
   return bad;
 }
 
+/* Rank k's partial force and torque of component i, and their sum over ranks: small integers and quarters,
+ * exact in any order */
+static double force_part(int k, int i) {
+  return 0.25 * (k + 1) + i;
+}
+static double torque_part(int k, int i) {
+  return -0.5 * k * i;
+}
+static void sums_over_ranks(int ranks, int i, double *f, double *t) {
+  *f = *t = 0;
+  for (int k = 0; k < ranks; k++) {
+    *f += force_part(k, i);
+    *t += torque_part(k, i);
+  }
+}
+
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
   int rank = 0, ranks = 1;
@@ -71,8 +87,8 @@ int main(int argc, char **argv) {
   enum { NS = 3 };
   double force[3 * NS], torque[3 * NS];
   for (int i = 0; i < 3 * NS; i++) {
-    force[i] = 0.25 * (rank + 1) + i;
-    torque[i] = -0.5 * rank * i;
+    force[i] = force_part(rank, i);
+    torque[i] = torque_part(rank, i);
   }
   msc_reduction red;
   memset(&red, 0, sizeof red);
@@ -103,12 +119,9 @@ int main(int argc, char **argv) {
            red.phi_max != 1.0 + 0.001 * (ranks - 1);
     bad += red.finite != (ranks == 1);
     for (int i = 0; i < 3 * NS; i++) {
-      double f = 0, t = 0;
-      for (int k = 0; k < ranks; k++) {
-        f += 0.25 * (k + 1) + i;
-        t += -0.5 * k * i;
-      }
-      bad += force[i] != f || torque[i] != t; /* small integers and quarters: exact in any order */
+      double f, t;
+      sums_over_ranks(ranks, i, &f, &t);
+      bad += force[i] != f || torque[i] != t;
     }
     /* identical on every rank */
     double mine[4] = {red.volume_liquid, red.max_speed, force[0], torque[3 * NS - 1]}, r0[4];
@@ -125,8 +138,8 @@ int main(int argc, char **argv) {
   {
     double f2[3 * NS], t2[3 * NS];
     for (int i = 0; i < 3 * NS; i++) {
-      f2[i] = 0.25 * (rank + 1) + i;
-      t2[i] = -0.5 * rank * i;
+      f2[i] = force_part(rank, i);
+      t2[i] = torque_part(rank, i);
     }
     msc_reduction r2;
     memset(&r2, 0, sizeof r2);
@@ -142,15 +155,12 @@ int main(int argc, char **argv) {
       for (int k = 0; k < ranks; k++) vl += 10.0 + k;
       bad += r2.volume_liquid != vl;
       for (int i = 0; i < 3 * NS; i++) {
-        double f = 0, t = 0;
-        for (int k = 0; k < ranks; k++) {
-          f += 0.25 * (k + 1) + i;
-          t += -0.5 * k * i;
-        }
+        double f, t;
+        sums_over_ranks(ranks, i, &f, &t);
         if (rank == 0)
           bad += f2[i] != f || t2[i] != t;
         else
-          bad += f2[i] != 0.25 * (rank + 1) + i || t2[i] != -0.5 * rank * i;
+          bad += f2[i] != force_part(rank, i) || t2[i] != torque_part(rank, i);
       }
     }
   }
