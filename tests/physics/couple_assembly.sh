@@ -7,8 +7,8 @@
 # Checks and bounds:
 #  1. the run succeeds (no divergence, every stage reached);
 #  2. the sample stands: no bridge opens (no pair seeded within 5 um separates by more than 0.1 cells), and no
-#     grain moves by more than 1.25 cells (5 um, the seeding cutoff: the widest gap a bridge can pull shut)
-#     from where the packing put it. Held by the bridges alone the grains settle into their contacts: the
+#     grain moves by more than 0.5 cells (2 um) from where the packing put it (the bound of the 8-grain
+#     version, kept). Held by the bridges alone the grains settle into their contacts: the
 #     bridges close gaps of up to 1.14 cells, the fastest grain moves 0.43 cells in 1950 steps, and no
 #     bridged pair opens by more than 0.04 cells; a sample that falls apart opens its gaps and drifts on;
 #  3. the suction has settled before and after the increment: over the last 300 steps of 'stand' and of
@@ -56,8 +56,8 @@ bridged = gap0 < 5e-6
 opening = (gaps(pos[ok][-1])[pairs] - gap0)[bridged] / dx
 print(f"{bridged.sum()} pairs within 5 um: largest opening {opening.max():.3f} cells, largest closing "
       f"{-opening.min():.3f} cells; max grain displacement {disp.max():.3f} cells")
-if not np.all(ok) or disp.max() > 1.25 or opening.max() > 0.1:
-    print("FAIL: the sample does not stand (bounds: displacement 1.25 cells, opening 0.1 cells)")
+if not np.all(ok) or disp.max() > 0.5 or opening.max() > 0.1:
+    print("FAIL: the sample does not stand (bounds: displacement 0.5 cells, opening 0.1 cells)")
     fails += 1
 names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["/stages/name"][:]] if "/stages/name" in f else []
 
