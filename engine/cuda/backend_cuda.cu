@@ -203,6 +203,13 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
   b->two_phase = two;
   b->rho_ref = lat->rho_liquid_lat;
   b->block_y = 4; /* 32 x 4 tiles: measured faster than rows of 128 (bench/RESULTS.md, 2026-12-12) */
+  /* the in-place sweep with solids (inplace.cu): split or not, and its register cap; environment knobs of the
+   * bench until the measurement decides (docs/cuda.md, session 8) */
+  {
+    const char *split = getenv("MSC_CU_SWEEP_SPLIT"), *minb = getenv("MSC_CU_SWEEP_MINB");
+    b->sweep_split = split && atoi(split) == 1;
+    b->sweep_minb = minb ? atoi(minb) : 1;
+  }
   /* one copy of each set (AA pattern; msc_cuda_set_streaming selects A/B), except with moving solids: their
    * set_solids every step would cost the swaps to the CPU's layout and back (2-4 population passes) each
    * step, so they keep the A/B buffers until the refill reads the AA layouts (docs/cuda.md, owed) */

@@ -94,8 +94,10 @@ struct msc_backend {
   uint8_t *kind;
   uint32_t *mask; /* solid / wall links per cell (cell.cuh cu_pull), only with solids */
   int32_t *owner;
-  bool moving;               /* a body moves: the moving-wall term is evaluated */
-  int block_y;               /* rows per block of the per-cell kernels (1 or 4, msc_cuda_set_block_rows) */
+  bool moving;      /* a body moves: the moving-wall term is evaluated */
+  int block_y;      /* rows per block of the per-cell kernels (1 or 4, msc_cuda_set_block_rows) */
+  bool sweep_split; /* with solids: bulk and boundary warps in two launches (inplace.cu) */
+  int sweep_minb;   /* with solids: minimum blocks per SM of the boundary sweep (1, 6 or 8; inplace.cu) */
   msc_solid_sphere *spheres; /* device copies */
   int n_spheres, cap_spheres;
   msc_solid_plane *planes;
