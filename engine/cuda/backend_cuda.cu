@@ -37,6 +37,7 @@ msc_cu_view msc_cu_make_view(const msc_cu *b) {
   v.planes = b->planes;
   v.np = b->n_planes;
   v.moving = b->moving;
+  v.mask_interior = b->sweep_mask_interior;
   v.mrt = l->collision == MSC_COLLISION_MRT;
   v.layout = b->layout;
   /* the CPU's msc_kparams_make, term by term */
@@ -207,7 +208,9 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
    * bench until the measurement decides (docs/cuda.md, session 8) */
   {
     const char *split = getenv("MSC_CU_SWEEP_SPLIT"), *minb = getenv("MSC_CU_SWEEP_MINB");
+    const char *mask_in = getenv("MSC_CU_SWEEP_MASK_IN");
     b->sweep_split = split && atoi(split) == 1;
+    b->sweep_mask_interior = !mask_in || atoi(mask_in) != 0;
     b->sweep_minb = minb ? atoi(minb) : 1;
   }
   /* one copy of each set (AA pattern; msc_cuda_set_streaming selects A/B), except with moving solids: their

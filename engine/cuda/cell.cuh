@@ -47,8 +47,10 @@ MSC_DEV void cu_wall_velocity(const msc_cu_view &v, int owner, const double xb[3
  * WRAP periodic wrap and wall faces, solids looked up in the solid map (cells at the domain faces without
  * solids, and the per-record kernels); MASK the links to solid or wall cells read from the cell's link mask
  * (the sweep and gather with solids: one coalesced 4-byte load, then Q independent population loads, instead
- * of a solid-map load and a branch before each population load). */
-enum { CU_PULL_FAST = 0, CU_PULL_WRAP = 1, CU_PULL_MASK = 2 };
+ * of a solid-map load and a branch before each population load); MASK_IN the same for a warp whose cells all
+ * lie one cell or more inside every face (in-place sweep only): neighbour indices by offsets, as FAST, no
+ * wrap. */
+enum { CU_PULL_FAST = 0, CU_PULL_WRAP = 1, CU_PULL_MASK = 2, CU_PULL_MASK_IN = 3 };
 
 /* D3Q27 index of direction a of set Q: D3Q7 and D3Q19 are prefixes of D3Q27, D3Q15's corners are 19..26 */
 MSC_DEV int lat_idx27(const int Q, int a) {
@@ -300,13 +302,13 @@ MSC_DEV double cu_link_dphi(const msc_cu_view &v, size_t pc, size_t c, int x, in
   const double *__restrict__ phi = v.phi;
   const double p0 = __ldg(&phi[pc]);
   uint32_t m = 0;
-  if constexpr (MODE == CU_PULL_MASK) m = v.mask[c];
+  if constexpr (MODE == CU_PULL_MASK || MODE == CU_PULL_MASK_IN) m = v.mask[c];
   double sum = 0;
   dphi[0] = 0;
 #pragma unroll
   for (int a = 1; a < Q; a++) {
     const int ex = lat_e(Q, a, 0), ey = lat_e(Q, a, 1), ez = lat_e(Q, a, 2);
-    if constexpr (MODE == CU_PULL_MASK) {
+    if constexpr (MODE == CU_PULL_MASK || MODE == CU_PULL_MASK_IN) {
       /* x + e_a is x - e_opp(a) */
       if ((m >> lat_idx27(Q, lat_opp(a))) & 1u) {
         dphi[a] = 0;

@@ -18,7 +18,7 @@ MSC_DEV void cell_update_aa(const msc_cu_view &v, size_t c, int x, int y, int z)
     cu_grad_lap<Q>(v, pc, grad, &lap);
   }
   uint32_t m = 0;
-  if constexpr (MODE == CU_PULL_MASK) m = v.mask[c];
+  if constexpr (MODE == CU_PULL_MASK || MODE == CU_PULL_MASK_IN) m = v.mask[c];
   double *gf = v.gd;
   cu_pull_aa<Q, true, MODE, LAYOUT>(v, gf, c, x, y, z, g);
   cu_cell_state s;
@@ -53,14 +53,18 @@ __global__ void __launch_bounds__(128, MINB) sweep_aa_kernel(msc_cu_view v) {
   const bool in = cu_cell_of_thread(v, &x, &y, &z, &c);
   uint8_t kc = MSC_CELL_FLUID;
   if (SOLIDS && in) kc = v.kind[c];
-  const bool fast = !in || (x >= 1 && x <= v.nx - 2 && y >= 1 && y <= v.ny - 2 && z >= 1 && z <= v.nz - 2 &&
-                            kc == MSC_CELL_FLUID);
-  const bool warp_fast = __all_sync(0xffffffffu, fast);
+  const bool interior =
+      !in || (x >= 1 && x <= v.nx - 2 && y >= 1 && y <= v.ny - 2 && z >= 1 && z <= v.nz - 2);
+  const bool warp_fast = __all_sync(0xffffffffu, interior && kc == MSC_CELL_FLUID);
+  /* a warp next to a grain but away from the faces reads the link mask without wrapping indices */
+  const bool warp_interior = SOLIDS && __all_sync(0xffffffffu, interior);
   if (!in || kc == MSC_CELL_SOLID) return;
   if (warp_fast) {
     if constexpr (PART != CU_SWEEP_SLOW) cell_update_aa<Q, QP, LINK, CU_PULL_FAST, LAYOUT>(v, c, x, y, z);
-  } else {
-    if constexpr (PART != CU_SWEEP_FAST)
+  } else if constexpr (PART != CU_SWEEP_FAST) {
+    if (SOLIDS && warp_interior && v.mask_interior)
+      cell_update_aa<Q, QP, LINK, CU_PULL_MASK_IN, LAYOUT>(v, c, x, y, z);
+    else
       cell_update_aa<Q, QP, LINK, SOLIDS ? CU_PULL_MASK : CU_PULL_WRAP, LAYOUT>(v, c, x, y, z);
   }
 }

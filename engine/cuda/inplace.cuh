@@ -19,11 +19,13 @@
 /* the cell x - e_a of direction a of set Q: 0 open (*s its index), 1 beyond a wall face, 2 solid (*s) */
 template <int Q, int MODE>
 MSC_DEV int cu_aa_link(const msc_cu_view &v, uint32_t m, size_t c, int x, int y, int z, int a, size_t *s) {
-  if constexpr (MODE == CU_PULL_FAST) {
+  if constexpr (MODE == CU_PULL_FAST || MODE == CU_PULL_MASK_IN) {
     const ptrdiff_t off =
         lat_e(Q, a, 0) + lat_e(Q, a, 1) * (ptrdiff_t)v.nx + lat_e(Q, a, 2) * (ptrdiff_t)v.nx * v.ny;
     *s = (size_t)((ptrdiff_t)c - off);
-    (void)m, (void)x, (void)y, (void)z;
+    (void)x, (void)y, (void)z;
+    if constexpr (MODE == CU_PULL_MASK_IN) return ((m >> lat_idx27(Q, a)) & 1u) ? 2 : 0;
+    (void)m;
     return 0;
   } else {
     const int sx = cu_wrap(v, 0, x - lat_e(Q, a, 0)), sy = cu_wrap(v, 1, y - lat_e(Q, a, 1)),
@@ -60,7 +62,7 @@ MSC_DEV size_t cu_aa_slot(const msc_cu_view &v, uint32_t m, size_t c, int x, int
 template <int Q, bool HYDRO, int MODE, int LAYOUT>
 MSC_DEV void cu_pull_aa(const msc_cu_view &v, const double *f, size_t c, int x, int y, int z, double *out) {
   uint32_t m = 0;
-  if constexpr (MODE == CU_PULL_MASK) m = v.mask[c];
+  if constexpr (MODE == CU_PULL_MASK || MODE == CU_PULL_MASK_IN) m = v.mask[c];
 #pragma unroll
   for (int a = 0; a < Q; a++) out[a] = f[cu_aa_slot<Q, MODE, LAYOUT>(v, m, c, x, y, z, a)];
   if constexpr (HYDRO && MODE != CU_PULL_FAST) {

@@ -69,7 +69,9 @@ typedef struct msc_cu_view {
   int np;
   int moving; /* some body has a non-zero velocity: the bounce-back carries the moving-wall term */
   int mrt;
-  int layout; /* how g and h are stored (MSC_CU_LAYOUT_*, inplace.cu): what a pull reads */
+  int layout;        /* how g and h are stored (MSC_CU_LAYOUT_*, inplace.cu): what a pull reads */
+  int mask_interior; /* in-place sweep with solids: warps inside every face use CU_PULL_MASK_IN (inplace.cu)
+                      */
   msc_cu_kparams k;
 } msc_cu_view;
 
@@ -94,10 +96,11 @@ struct msc_backend {
   uint8_t *kind;
   uint32_t *mask; /* solid / wall links per cell (cell.cuh cu_pull), only with solids */
   int32_t *owner;
-  bool moving;      /* a body moves: the moving-wall term is evaluated */
-  int block_y;      /* rows per block of the per-cell kernels (1 or 4, msc_cuda_set_block_rows) */
-  bool sweep_split; /* with solids: bulk and boundary warps in two launches (inplace.cu) */
-  int sweep_minb;   /* with solids: minimum blocks per SM of the boundary sweep (1, 6 or 8; inplace.cu) */
+  bool moving;              /* a body moves: the moving-wall term is evaluated */
+  int block_y;              /* rows per block of the per-cell kernels (1 or 4, msc_cuda_set_block_rows) */
+  bool sweep_mask_interior; /* with solids: interior boundary warps index by offsets (inplace.cu) */
+  bool sweep_split;         /* with solids: bulk and boundary warps in two launches (inplace.cu) */
+  int sweep_minb; /* with solids: minimum blocks per SM of the boundary sweep (1, 6 or 8; inplace.cu) */
   msc_solid_sphere *spheres; /* device copies */
   int n_spheres, cap_spheres;
   msc_solid_plane *planes;
