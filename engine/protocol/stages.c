@@ -132,12 +132,20 @@ static double bodies_change(const msc_run_ctx *c, int n, const double *now, doub
   return change / fmax(total, 1e-3 * r_min * r_min * r_min);
 }
 
+/* The terms of a two-fluid residual, each per MSC_RESIDUAL_REF_STEPS steps (0 where a term does not apply):
+ * a stage that fails at its step limit names them, so the user sees what still moves (docs/protocol.md). */
+typedef struct residual_terms {
+  double force, suction, bodies;
+} residual_terms;
+
 /* Relative change of the observables since the last window, per MSC_RESIDUAL_REF_STEPS steps
- * (docs/protocol.md, "Equilibrium"); steps: the length of the window just run. */
-static double window_residual(msc_run_ctx *c, long steps) {
+ * (docs/protocol.md, "Equilibrium"); steps: the length of the window just run; terms (two fluids): the parts
+ * of which the residual is the largest. */
+static double window_residual(msc_run_ctx *c, long steps, residual_terms *terms) {
   const double per_ref = steps > 0 ? MSC_RESIDUAL_REF_STEPS / (double)steps : 1.0;
   const msc_scene *s = &c->scene;
   double r = 0.0;
+  *terms = (residual_terms){0.0, 0.0, 0.0};
   double bodies[MSC_RESIDUAL_BODIES];
   const int n_bodies = liquid_bodies(c, bodies);
   const double r_min = isnan(msc_scene_min_radius(s)) ? c->lat.dx_si * 8.0 : msc_scene_min_radius(s);
@@ -151,14 +159,15 @@ static double window_residual(msc_run_ctx *c, long steps) {
         force_max = fmax(force_max, fabs(c->force_si[i]));
         change_max = fmax(change_max, fabs(c->force_si[i] - c->prev_force_si[i]));
       }
-      r = fmax(r, change_max / fmax(force_max, force_floor));
+      terms->force = change_max / fmax(force_max, force_floor) * per_ref;
     }
     if (isfinite(c->obs.suction) && isfinite(c->cur.prev_suction))
-      r = fmax(r, fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor));
+      terms->suction =
+          fabs(c->obs.suction - c->cur.prev_suction) / fmax(fabs(c->obs.suction), suction_floor) * per_ref;
     /* the liquid bodies: the phase field keeps the total liquid volume, but not where it sits; a bridge
      * still feeding another through the gas, or a bead still merging, is not at rest */
-    r = fmax(r, bodies_change(c, n_bodies, bodies, r_min));
-    r *= per_ref;
+    terms->bodies = bodies_change(c, n_bodies, bodies, r_min) * per_ref;
+    r = fmax(terms->force, fmax(terms->suction, terms->bodies));
   } else {
     /* one fluid or dry: displacement in MSC_RESIDUAL_REF_STEPS steps relative to the smallest radius */
     const double ref_time = MSC_RESIDUAL_REF_STEPS * c->dt_si;
@@ -344,7 +353,8 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
     if (dt_wall > 0) c->mlups = (double)c->cells * (double)(c->cur.step - step0) / dt_wall * 1e-6;
   }
   if (msc_run_observe(c, err)) return -1;
-  c->cur.residual = window_residual(c, c->cur.step - step0);
+  residual_terms terms;
+  c->cur.residual = window_residual(c, c->cur.step - step0, &terms);
   /* over ranks the record's forces reach rank 0 only: its residual decides on every rank */
   if (c->ops && c->ops->share_root && c->ops->share_root(c->backend, &c->cur.residual, 1, err)) return -1;
   if (check_divergence(c, status, err)) {
@@ -401,6 +411,14 @@ static int window_step(msc_run_ctx *c, const msc_stage *st, msc_run_status *stat
             "stage '%s' did not reach equilibrium within %ld steps: the residual %.3g fell below the "
             "tolerance %.3g only in its last window (%d calm windows in a row needed; raise max_steps)",
             st->name, c->cur.segment_steps, c->cur.residual, tol, MSC_CALM_WINDOWS);
+      if (c->plan.lattice && c->plan.phase_field) /* name the terms: which observable still moves */
+        return msc_error_set(
+            err, "",
+            "stage '%s' did not reach equilibrium within %ld steps: residual %.3g > tolerance %.3g (per %g "
+            "steps: grain forces %.3g, suction %.3g, liquid bodies %.3g; raise max_steps or tolerance, or "
+            "check the stability report)",
+            st->name, c->cur.segment_steps, c->cur.residual, tol, MSC_RESIDUAL_REF_STEPS, terms.force,
+            terms.suction, terms.bodies);
       return msc_error_set(
           err, "",
           "stage '%s' did not reach equilibrium within %ld steps: residual %.3g > tolerance %.3g "
