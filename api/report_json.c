@@ -159,6 +159,15 @@ json_t *msc_run_report_to_json(const msc_run_report *r) {
   put(o, "lattice", msc_lattice_params_to_json(&r->lattice), &ok);
   put(o, "stability", msc_stability_to_json(&r->stability), &ok);
   put(o, "plan", msc_plan_to_json(&r->plan), &ok);
+  /* the sample region of S_r and theta_w (docs/observables.md); lo, hi null until a packing is generated */
+  json_t *sr = json_object();
+  put(sr, "rule", json_string(msc_region_rule_name(r->saturation_rule)), &ok);
+  const bool cells = r->saturation_known && r->plan.lattice;
+  put(sr, "lo", r->saturation_known ? vec3_number(r->saturation_lo, &ok) : json_null(), &ok);
+  put(sr, "hi", r->saturation_known ? vec3_number(r->saturation_hi, &ok) : json_null(), &ok);
+  put(sr, "cells_lo", cells ? vec3_number(r->saturation_cells_lo, &ok) : json_null(), &ok);
+  put(sr, "cells_hi", cells ? vec3_number(r->saturation_cells_hi, &ok) : json_null(), &ok);
+  put(o, "saturation_region", finish(sr, ok), &ok);
   return finish(o, ok);
 }
 

@@ -344,10 +344,41 @@ static void parse_water(sp_ctx *c, const json_t *w, msc_scene *s) {
   if (sp_enum(c, w, path, "fill", fill_words, &k) == 1) s->saturated = true;
 }
 
+/* "saturation_region": "domain", "packing" or {"lo": [x, y, z], "hi": [x, y, z]} in m (docs/spec.md) */
+static void parse_saturation_region(sp_ctx *c, const json_t *v, msc_scene *s) {
+  const char *path = "/scene/saturation_region";
+  static const char *const words[] = {"domain", "packing", NULL};
+  static const char *const keys[] = {"lo", "hi", NULL};
+  msc_saturation_region *r = &s->saturation_region;
+  if (json_is_string(v)) {
+    int k;
+    if (sp_enum_of(c, v, path, words, &k) == 1) r->rule = k == 0 ? MSC_REGION_DOMAIN : MSC_REGION_PACKING;
+    return;
+  }
+  if (!json_is_object(v)) {
+    sp_err(c, path,
+           "expected \"domain\", \"packing\" or {\"lo\": [x, y, z], \"hi\": [x, y, z]} in m (got %s)",
+           sp_type_name(v));
+    return;
+  }
+  sp_check_keys(c, v, path, keys);
+  r->rule = MSC_REGION_BOX;
+  if (sp_require(c, v, path, "lo", "[x, y, z] in m, the low corner")) (void)sp_vec3(c, v, path, "lo", r->lo);
+  if (sp_require(c, v, path, "hi", "[x, y, z] in m, the high corner")) (void)sp_vec3(c, v, path, "hi", r->hi);
+}
+
 void sp_parse_scene(sp_ctx *c, const json_t *o, msc_scene *s) {
-  static const char *const keys[] = {
-      "domain", "fluids",  "grains", "walls", "packing", "materials", "contact_angle_deg",
-      "water",  "gravity", NULL};
+  static const char *const keys[] = {"domain",
+                                     "fluids",
+                                     "grains",
+                                     "walls",
+                                     "packing",
+                                     "materials",
+                                     "contact_angle_deg",
+                                     "water",
+                                     "gravity",
+                                     "saturation_region",
+                                     NULL};
   sp_check_keys(c, o, "/scene", keys);
   json_t *v;
   /* materials first: grains and walls refer to them by name */
@@ -359,5 +390,6 @@ void sp_parse_scene(sp_ctx *c, const json_t *o, msc_scene *s) {
   if ((v = json_object_get(o, "walls"))) parse_walls(c, v, s);
   if ((v = json_object_get(o, "packing"))) parse_packing(c, v, s);
   if ((v = json_object_get(o, "water"))) parse_water(c, v, s);
+  if ((v = json_object_get(o, "saturation_region"))) parse_saturation_region(c, v, s);
   (void)sp_vec3(c, o, "/scene", "gravity", s->gravity);
 }

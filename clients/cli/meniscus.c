@@ -113,6 +113,23 @@ static void print_report(const msc_run_report *r) {
            it->relation[0] ? (it->ok ? "ok" : "REFUSED") : "info", it->note);
   }
   printf("estimated steps: at most %ld\n", r->steps_estimate);
+  /* S_r and theta_w are over this box (docs/observables.md) */
+  const char *rule = msc_region_rule_name(r->saturation_rule);
+  if (!r->saturation_known)
+    printf("saturation region: %s (the box the packing's walls enclose when compaction ends; known once the "
+           "packing is generated)\n",
+           rule);
+  else if (!r->plan.lattice)
+    printf("saturation region: %s [%.4g, %.4g] x [%.4g, %.4g] x [%.4g, %.4g] m\n", rule, r->saturation_lo[0],
+           r->saturation_hi[0], r->saturation_lo[1], r->saturation_hi[1], r->saturation_lo[2],
+           r->saturation_hi[2]);
+  else
+    printf("saturation region: %s [%.4g, %.4g] x [%.4g, %.4g] x [%.4g, %.4g] m, cells [%.4g, %.4g) x [%.4g, "
+           "%.4g) x [%.4g, %.4g)\n",
+           rule, r->saturation_lo[0], r->saturation_hi[0], r->saturation_lo[1], r->saturation_hi[1],
+           r->saturation_lo[2], r->saturation_hi[2], r->saturation_cells_lo[0], r->saturation_cells_hi[0],
+           r->saturation_cells_lo[1], r->saturation_cells_hi[1], r->saturation_cells_lo[2],
+           r->saturation_cells_hi[2]);
 }
 
 /* With "ranks" > 1: the domain decomposition, halo bytes per step and memory per rank (docs/scale-out.md). */

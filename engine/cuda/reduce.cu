@@ -39,12 +39,26 @@ int msc_cu_finish(msc_cu *b, int nv, unsigned maxmask, double *out, msc_error *e
 }
 
 /* slots: 0 volume, 1 cells, 2 kinetic energy, 3 max speed, 4 -min phi, 5 max phi, 6 non-finite flag,
- * 7 the liquid's kinetic energy (weighted by phi clamped to [0, 1]) */
+ * 7 the liquid's kinetic energy (weighted by phi clamped to [0, 1]), 8 the fluid volume in the sample region
+ */
 #define RED_MAXMASK ((1u << 3) | (1u << 4) | (1u << 5) | (1u << 6))
+#define RED_VALUES 9
+
+/* the sample region of msc_reduction: the box [lo, hi) per axis in cells, a cell counting with its share
+ * (msc_region_axis_weight in meniscus/backend.h, written out for the device) */
+struct cu_region {
+  double lo[3], hi[3];
+};
+
+MSC_DEV double cu_region_axis_weight(double lo, double hi, int i) {
+  const double w = (hi < i + 1.0 ? hi : i + 1.0) - (lo > i ? lo : (double)i);
+  return w > 0.0 ? w : 0.0;
+}
 
 template <int Q, bool TWO>
-__global__ void __launch_bounds__(MSC_CU_RED_THREADS) reduce_kernel(msc_cu_view v, double *partial) {
-  double val[8] = {0, 0, 0, 0, -INFINITY, -INFINITY, 0, 0};
+__global__ void __launch_bounds__(MSC_CU_RED_THREADS)
+    reduce_kernel(msc_cu_view v, cu_region reg, double *partial) {
+  double val[RED_VALUES] = {0, 0, 0, 0, -INFINITY, -INFINITY, 0, 0, 0};
   for (size_t c = (size_t)blockIdx.x * blockDim.x + threadIdx.x; c < v.n;
        c += (size_t)gridDim.x * blockDim.x) {
     if (v.kind && v.kind[c] == MSC_CELL_SOLID) continue;
@@ -64,28 +78,33 @@ __global__ void __launch_bounds__(MSC_CU_RED_THREADS) reduce_kernel(msc_cu_view 
     val[3] = fmax(val[3], sqrt(u2));
     val[4] = fmax(val[4], -ph);
     val[5] = fmax(val[5], ph);
+    val[8] += cu_region_axis_weight(reg.lo[0], reg.hi[0], x) *
+              cu_region_axis_weight(reg.lo[1], reg.hi[1], y) * cu_region_axis_weight(reg.lo[2], reg.hi[2], z);
   }
-  cu_block_reduce<8>(val, RED_MAXMASK, partial);
+  cu_block_reduce<RED_VALUES>(val, RED_MAXMASK, partial);
 }
 
 int msc_cu_reduce(msc_cu *b, msc_reduction *out, msc_error *err) {
   if (msc_cu_phi_update(b, err)) return -1;
   const msc_cu_view v = msc_cu_make_view(b);
+  cu_region reg;
+  for (int a = 0; a < 3; a++) reg.lo[a] = out->region_lo[a], reg.hi[a] = out->region_hi[a];
   if (b->q == 27) {
     if (b->two_phase)
-      reduce_kernel<27, true><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
+      reduce_kernel<27, true><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, reg, b->partial);
     else
-      reduce_kernel<27, false><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
+      reduce_kernel<27, false><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, reg, b->partial);
   } else {
     if (b->two_phase)
-      reduce_kernel<19, true><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
+      reduce_kernel<19, true><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, reg, b->partial);
     else
-      reduce_kernel<19, false><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, b->partial);
+      reduce_kernel<19, false><<<MSC_CU_RED_BLOCKS, MSC_CU_RED_THREADS, 0, b->stream>>>(v, reg, b->partial);
   }
-  double r[8];
-  if (msc_cu_finish(b, 8, RED_MAXMASK, r, err)) return -1;
+  double r[RED_VALUES];
+  if (msc_cu_finish(b, RED_VALUES, RED_MAXMASK, r, err)) return -1;
   out->volume_liquid = b->two_phase ? r[0] : r[1];
   out->volume_fluid = r[1];
+  out->volume_fluid_region = r[8];
   out->max_speed = fmax(r[3], 0.0);
   out->kinetic_energy = r[2];
   out->kinetic_energy_liquid = r[7];

@@ -1,13 +1,14 @@
 /* Deterministic two-stage reductions: a fixed grid of MSC_CU_RED_BLOCKS blocks walks the cells with a grid
- * stride, each block reduces its threads in a fixed tree into partial[block * 8 + slot], and one block
- * reduces the partials (msc_cu_finish). Slots are sums, or maxima where bit slot of maxmask is set (a minimum
- * is the maximum of the negated value). The order is fixed, so the same state gives the same bits. */
+ * stride, each block reduces its threads in a fixed tree into partial[block * MSC_CU_RED_SLOTS + slot], and
+ * one block reduces the partials (msc_cu_finish). Slots are sums, or maxima where bit slot of maxmask is set
+ * (a minimum is the maximum of the negated value). The order is fixed, so the same state gives the same bits.
+ */
 #ifndef MSC_CUDA_REDUCE_CUH
 #define MSC_CUDA_REDUCE_CUH
 
 #include "cuda/cell.cuh"
 
-#define MSC_CU_RED_SLOTS 8
+#define MSC_CU_RED_SLOTS 9 /* the record's reduction (reduce.cu) sums 9 values */
 
 template <int NV> MSC_DEV void cu_block_reduce(double (&val)[NV], unsigned maxmask, double *partial) {
   __shared__ double red[NV][MSC_CU_RED_THREADS];

@@ -138,11 +138,18 @@ int msc_dem_seed_at_contacts(const msc_scene *scene, msc_bridge **bridges, int *
   free(x);
   qsort(out, (size_t)count, sizeof *out, cmp_bridge);
   if (by_sat) {
-    double vvoid = L[0] * L[1] * L[2] - vgrains;
+    /* S_r is over the sample region's pores (docs/observables.md): the packing's box, not the domain's */
+    double vvoid = msc_scene_sample_pore_volume(scene), lo[3], hi[3];
     if (!(vvoid > 0.0)) {
+      msc_region_rule rule;
+      const bool known = msc_scene_saturation_box(scene, &rule, lo, hi);
       free(out);
-      return msc_error_set(err, P, "seeding: no void volume (domain %g m^3, grains %g m^3)",
-                           L[0] * L[1] * L[2], vgrains);
+      return msc_error_set(err, "/scene/water/seed_at_contacts/target_saturation",
+                           known ? "seeding: no void volume in the saturation region (%s, %g m^3 of pores; "
+                                   "grains %g m^3 in all)"
+                                 : "seeding: the saturation region (%s) is not known yet (%g m^3; grains "
+                                   "%g m^3)",
+                           msc_region_rule_name(rule), vvoid, vgrains);
     }
     double wsum = 0.0;
     for (int k = 0; k < count; k++) {

@@ -20,9 +20,10 @@ const msc_column msc_series_columns[MSC_N_SERIES] = {
     {"step", MSC_COL_I64, REC(step), "1", "lattice (or DEM) step of the record"},
     {"stage", MSC_COL_I32, REC(stage_index), "1", "index of the protocol stage (see /stages/name)"},
     {"volume_liquid", MSC_COL_F64, REC(volume_liquid), "m^3", "liquid volume V_w"},
-    {"saturation", MSC_COL_F64, REC(saturation), "1", "degree of saturation S_r = V_w / V_void"},
+    {"saturation", MSC_COL_F64, REC(saturation), "1",
+     "degree of saturation S_r = V_w / V_void, V_void the fluid volume of the sample region (attributes)"},
     {"water_content", MSC_COL_F64, REC(water_content), "1",
-     "volumetric water content theta_w = V_w / V_total"},
+     "volumetric water content theta_w = V_w / V_total, V_total the sample region's volume (attributes)"},
     {"suction", MSC_COL_F64, REC(suction), "Pa",
      "matric suction p_gas - p_liquid, volume-weighted over clusters"},
     {"p_cap", MSC_COL_F64, REC(p_cap), "Pa", "mean capillary stress tr(sigma_cap)/3"},
@@ -44,7 +45,8 @@ const msc_column msc_stage_columns[MSC_N_STAGE_COLS] = {
     {"step", MSC_COL_I64, STG(step), "1", "step at the end of the stage"},
     {"time", MSC_COL_F64, STG(time), "s", "physical time at the end of the stage"},
     {"volume_liquid", MSC_COL_F64, STG(volume_liquid), "m^3", "liquid volume at the end of the stage"},
-    {"saturation", MSC_COL_F64, STG(saturation), "1", "degree of saturation at the end of the stage"},
+    {"saturation", MSC_COL_F64, STG(saturation), "1",
+     "degree of saturation at the end of the stage, over the sample region (attributes)"},
     {"suction", MSC_COL_F64, STG(suction), "Pa", "suction at the end of the stage"},
     {"regime", MSC_COL_REGIME, STG(regime), "1", "liquid regime at the end of the stage, index into names"},
 };
@@ -163,6 +165,20 @@ static int create_meta(hid_t file, const msc_h5_meta *m, msc_error *err) {
   return rc;
 }
 
+/* The sample region a degree of saturation or water content is taken over (docs/observables.md), on its
+ * dataset: region (the rule), region_lo / region_hi (m, the box), region_cells (its volume in cells). */
+static int region_attrs(hid_t ds, const msc_h5_meta *m, msc_error *err) {
+  if (!m->saturation_rule) return 0;
+  if (msc_h5_attr_str(ds, "region", m->saturation_rule, err)) return -1;
+  if (msc_h5_attr_f64(ds, "region_lo", m->saturation_lo, 3, err)) return -1;
+  if (msc_h5_attr_f64(ds, "region_hi", m->saturation_hi, 3, err)) return -1;
+  return msc_h5_attr_f64(ds, "region_cells", &m->saturation_cells, -1, err);
+}
+
+static bool over_region(const char *column) {
+  return strcmp(column, "saturation") == 0 || strcmp(column, "water_content") == 0;
+}
+
 int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *m, msc_error *err) {
   hid_t fapl = msc_h5_fapl(err);
   if (fapl < 0) return -1;
@@ -192,6 +208,10 @@ int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *m, msc_error *err
       return -1;
     }
     if (c->type == MSC_COL_REGIME && msc_h5_attr_strs(w->series[i], "names", msc_regime_names_h5, 5, err)) {
+      H5Gclose(g);
+      return -1;
+    }
+    if (over_region(c->name) && region_attrs(w->series[i], m, err)) {
       H5Gclose(g);
       return -1;
     }
@@ -278,7 +298,8 @@ int msc_h5w_create_layout(msc_h5_writer *w, const msc_h5_meta *m, msc_error *err
         msc_h5_append_dataset(g, c->name, col_ftype(c->type), 1, NULL, 64, c->units, c->description, err);
     if (w->stage_scalar[i] < 0 ||
         (c->type == MSC_COL_REGIME &&
-         msc_h5_attr_strs(w->stage_scalar[i], "names", msc_regime_names_h5, 5, err))) {
+         msc_h5_attr_strs(w->stage_scalar[i], "names", msc_regime_names_h5, 5, err)) ||
+        (over_region(c->name) && region_attrs(w->stage_scalar[i], m, err))) {
       H5Gclose(g);
       return -1;
     }

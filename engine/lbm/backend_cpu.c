@@ -184,10 +184,10 @@ static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
     msc_lbm_sphere_forces(b, out);
     return 0;
   }
-  double vol = 0, cells = 0, vmax = 0, ke = 0, kel = 0, pmin = INFINITY, pmax = -INFINITY;
+  double vol = 0, cells = 0, cells_region = 0, vmax = 0, ke = 0, kel = 0, pmin = INFINITY, pmax = -INFINITY;
   bool finite = true;
   const int nx = b->nx, ny = b->ny, nz = b->nz;
-#pragma omp parallel for collapse(2) reduction(+ : vol, cells, ke, kel) reduction(max : vmax, pmax) if (b->n >= MSC_LBM_OMP_MIN_CELLS) \
+#pragma omp parallel for collapse(2) reduction(+ : vol, cells, cells_region, ke, kel) reduction(max : vmax, pmax) if (b->n >= MSC_LBM_OMP_MIN_CELLS) \
     reduction(min : pmin) reduction(&& : finite) schedule(static)
   for (int z = 0; z < nz; z++)
     for (int y = 0; y < ny; y++)
@@ -202,6 +202,7 @@ static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
         const double rho = b->two_phase ? msc_lbm_rho(b, ph) : b->lat.rho_liquid_lat;
         vol += ph;
         cells += 1;
+        cells_region += msc_lbm_region_weight(b, out, x, y, z);
         ke += 0.5 * rho * u2;
         kel += 0.5 * rho * u2 * fmin(fmax(ph, 0.0), 1.0);
         vmax = fmax(vmax, sqrt(u2));
@@ -210,6 +211,7 @@ static int cpu_reduce(msc_backend *b, msc_reduction *out, msc_error *err) {
       }
   out->volume_liquid = b->two_phase ? vol : cells;
   out->volume_fluid = cells;
+  out->volume_fluid_region = cells_region;
   out->max_speed = vmax;
   out->kinetic_energy = ke;
   out->kinetic_energy_liquid = kel;

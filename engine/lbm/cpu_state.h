@@ -128,6 +128,11 @@ static inline double msc_lbm_min_image(const msc_lbm *b, int d, double dx) {
   if (p > 0) dx -= p * round(dx / p);
   return dx;
 }
+/* The share of cell (x, y, z) of this lattice inside the reduction's sample region (whole-lattice cells) */
+static inline double msc_lbm_region_weight(const msc_lbm *b, const msc_reduction *r, int x, int y, int z) {
+  return msc_reduction_region_weight(r, (int)msc_lbm_pos(b, 0, x), (int)msc_lbm_pos(b, 1, y),
+                                     (int)msc_lbm_pos(b, 2, z));
+}
 static inline double msc_lbm_rho(const msc_lbm *b, double phi) {
   return b->lat.rho_gas_lat + phi * (b->lat.rho_liquid_lat - b->lat.rho_gas_lat);
 }

@@ -140,6 +140,7 @@ void msc_lbm_sub_spread_apply(msc_backend *b, int z_lo, int z_hi, double dm_tota
 void msc_lbm_sub_reduce_start(msc_reduction *out) {
   out->volume_liquid = 0;
   out->volume_fluid = 0;
+  out->volume_fluid_region = 0; /* the region (region_lo, region_hi) is the caller's, kept */
   out->max_speed = 0;
   out->kinetic_energy = 0;
   out->kinetic_energy_liquid = 0;
@@ -149,8 +150,9 @@ void msc_lbm_sub_reduce_start(msc_reduction *out) {
 }
 
 void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction *out) {
-  double vol = out->volume_liquid, cells = out->volume_fluid, vmax = out->max_speed, ke = out->kinetic_energy,
-         kel = out->kinetic_energy_liquid, pmin = out->phi_min, pmax = out->phi_max;
+  double vol = out->volume_liquid, cells = out->volume_fluid, cells_region = out->volume_fluid_region,
+         vmax = out->max_speed, ke = out->kinetic_energy, kel = out->kinetic_energy_liquid,
+         pmin = out->phi_min, pmax = out->phi_max;
   bool finite = out->finite;
   for (int z = z_lo; z < z_hi; z++)
     for (int y = 0; y < b->ny; y++)
@@ -165,6 +167,7 @@ void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction 
         const double rho = b->two_phase ? msc_lbm_rho(b, ph) : b->lat.rho_liquid_lat;
         vol += ph;
         cells += 1;
+        cells_region += msc_lbm_region_weight(b, out, x, y, z);
         ke += 0.5 * rho * u2;
         kel += 0.5 * rho * u2 * fmin(fmax(ph, 0.0), 1.0);
         vmax = fmax(vmax, sqrt(u2));
@@ -173,6 +176,7 @@ void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction 
       }
   out->volume_liquid = vol;
   out->volume_fluid = cells;
+  out->volume_fluid_region = cells_region;
   out->max_speed = vmax;
   out->kinetic_energy = ke;
   out->kinetic_energy_liquid = kel;

@@ -63,8 +63,8 @@ void msc_lbm_sub_spread_sums(const msc_backend *b, int z_lo, int z_hi, double *w
 void msc_lbm_sub_spread_apply(msc_backend *b, int z_lo, int z_hi, double dm_total, double wsum, double fluid);
 
 /* The record's cell sums over owned planes, continuing out's accumulators (volume_liquid is the phi sum,
- * volume_fluid the cell count, kinetic_energy, max_speed, phi_min/max, finite); phi must be fresh. Start
- * a chain with msc_lbm_sub_reduce_start. */
+ * volume_fluid the cell count, volume_fluid_region that of out's region, kinetic_energy, max_speed,
+ * phi_min/max, finite); phi must be fresh. Start a chain with msc_lbm_sub_reduce_start. */
 void msc_lbm_sub_reduce_start(msc_reduction *out);
 void msc_lbm_sub_reduce_cells(msc_backend *b, int z_lo, int z_hi, msc_reduction *out);
 /* Fluid forces on the spheres from the boundary links of the window (see msc_lbm_sub_keep_links). */

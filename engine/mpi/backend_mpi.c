@@ -1142,21 +1142,27 @@ static int mpi_reduce(msc_backend *bb, msc_reduction *out, msc_error *err) {
 
 /* the cell sums, chained: rank 0 starts, each rank continues in z order */
 static int mpi_reduce_cells(mpi_backend *m, msc_reduction *out, msc_error *err) {
-  double v[8];
+  double v[9];
   msc_reduction r;
   memset(&r, 0, sizeof r);
   msc_lbm_sub_reduce_start(&r);
+  memcpy(r.region_lo, out->region_lo, sizeof r.region_lo); /* the sample region, whole-lattice cells */
+  memcpy(r.region_hi, out->region_hi, sizeof r.region_hi);
   v[0] = r.volume_liquid, v[1] = r.volume_fluid, v[2] = r.kinetic_energy, v[3] = r.max_speed;
   v[4] = r.phi_min, v[5] = r.phi_max, v[6] = 1.0, v[7] = r.kinetic_energy_liquid;
-  if (chain_begin(m, v, 8, err)) return -1;
+  v[8] = r.volume_fluid_region;
+  if (chain_begin(m, v, 9, err)) return -1;
   r.volume_liquid = v[0], r.volume_fluid = v[1], r.kinetic_energy = v[2], r.max_speed = v[3];
   r.phi_min = v[4], r.phi_max = v[5], r.finite = v[6] > 0.5, r.kinetic_energy_liquid = v[7];
+  r.volume_fluid_region = v[8];
   msc_lbm_sub_reduce_cells(m->local, m->own_lo, m->own_hi, &r);
   v[0] = r.volume_liquid, v[1] = r.volume_fluid, v[2] = r.kinetic_energy, v[3] = r.max_speed;
   v[4] = r.phi_min, v[5] = r.phi_max, v[6] = r.finite ? 1.0 : 0.0, v[7] = r.kinetic_energy_liquid;
-  if (chain_end(m, v, 8, err)) return -1;
+  v[8] = r.volume_fluid_region;
+  if (chain_end(m, v, 9, err)) return -1;
   out->volume_liquid = m->plan.phase_field ? v[0] : v[1];
   out->volume_fluid = v[1];
+  out->volume_fluid_region = v[8];
   out->kinetic_energy = v[2];
   out->kinetic_energy_liquid = v[7];
   out->max_speed = v[3];

@@ -23,11 +23,47 @@ void msc_run_reduction_init(msc_run_ctx *c, msc_reduction *red) {
   red->torque = c->torque_lat;
 }
 
+bool msc_run_sample_cells(const msc_scene *s, const msc_lattice_params *lat, msc_region_rule *rule,
+                          double lo[3], double hi[3]) {
+  double blo[3], bhi[3];
+  msc_region_rule r;
+  const bool known = msc_scene_saturation_box(s, &r, blo, bhi);
+  if (rule) *rule = r;
+  for (int a = 0; a < 3; a++) {
+    lo[a] = hi[a] = 0.0;
+    if (!known) continue;
+    if (r == MSC_REGION_DOMAIN) { /* every cell whole, whatever rounding made n of size / dx */
+      hi[a] = lat->n[a];
+      continue;
+    }
+    /* cell i spans [origin + i dx, origin + (i + 1) dx) */
+    lo[a] = fmin(fmax((blo[a] - lat->origin[a]) / lat->dx_si, 0.0), (double)lat->n[a]);
+    hi[a] = fmin(fmax((bhi[a] - lat->origin[a]) / lat->dx_si, 0.0), (double)lat->n[a]);
+  }
+  return known;
+}
+
+double msc_run_sample_volume_cells(const double lo[3], const double hi[3]) {
+  double v = 1.0;
+  for (int a = 0; a < 3; a++) v *= fmax(hi[a] - lo[a], 0.0);
+  return v;
+}
+
 static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   const msc_lattice_params *lat = &c->lat;
   msc_obs *o = &c->obs;
   msc_reduction red;
   msc_run_reduction_init(c, &red);
+  /* S_r and theta_w over the sample region (docs/observables.md): V_void its fluid volume, V_total its volume
+   * (a cell at a face counting with its share), V_w all the liquid */
+  msc_region_rule rule;
+  if (!msc_run_sample_cells(&c->scene, lat, &rule, red.region_lo, red.region_hi))
+    return msc_error_set(err, "/scene/saturation_region", "the saturation region (%s) is not known",
+                         msc_region_rule_name(rule));
+  const double region_cells = msc_run_sample_volume_cells(red.region_lo, red.region_hi);
+  if (!(region_cells > 0.0))
+    return msc_error_set(err, "/scene/saturation_region",
+                         "the saturation region (%s) holds no lattice volume", msc_region_rule_name(rule));
   if (c->ops->reduce(c->backend, &red, err)) return -1;
   o->finite = red.finite;
   o->phi_min = red.phi_min;
@@ -36,8 +72,8 @@ static int observe_fluid(msc_run_ctx *c, msc_error *err) {
   o->kinetic_energy = red.kinetic_energy;
   o->kinetic_energy_liquid = red.kinetic_energy_liquid;
   o->volume_liquid = red.volume_liquid * lat->volume_scale_si;
-  o->volume_void = red.volume_fluid * lat->volume_scale_si;
-  o->volume_total = (double)c->cells * lat->volume_scale_si;
+  o->volume_void = red.volume_fluid_region * lat->volume_scale_si;
+  o->volume_total = region_cells * lat->volume_scale_si;
   o->saturation = o->volume_void > 0 ? o->volume_liquid / o->volume_void : NAN;
   o->water_content = o->volume_liquid / o->volume_total;
 

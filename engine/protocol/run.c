@@ -142,6 +142,11 @@ int msc_run_prepare(const msc_scene *scene, msc_run_report *report, msc_error *e
   }
   check_dem_clock(scene, report);
   report->steps_estimate = estimate_steps(scene, report->lattice.dt_si);
+  report->saturation_known =
+      msc_scene_saturation_box(scene, &report->saturation_rule, report->saturation_lo, report->saturation_hi);
+  if (report->saturation_known && report->plan.lattice)
+    msc_run_sample_cells(scene, &report->lattice, NULL, report->saturation_cells_lo,
+                         report->saturation_cells_hi);
   return 0;
 }
 
@@ -272,6 +277,23 @@ static int open_results(msc_run_ctx *c, msc_error *err) {
     meta.origin[a] = c->lat.origin[a];
   }
   meta.dx = c->lat.dx_si;
+  double cell_lo[3], cell_hi[3];
+  msc_region_rule rule;
+  if (c->plan.lattice && msc_run_sample_cells(&c->scene, &c->lat, &rule, cell_lo, cell_hi)) {
+    meta.saturation_rule = msc_region_rule_name(rule);
+    for (int a = 0; a < 3; a++) {
+      meta.saturation_lo[a] = c->lat.origin[a] + cell_lo[a] * c->lat.dx_si;
+      meta.saturation_hi[a] = c->lat.origin[a] + cell_hi[a] * c->lat.dx_si;
+    }
+    meta.saturation_cells = msc_run_sample_volume_cells(cell_lo, cell_hi);
+    msc_run_log(
+        c,
+        "saturation region (%s): [%.9g, %.9g] x [%.9g, %.9g] x [%.9g, %.9g] m, %.6g cells of volume; pore "
+        "volume %.9g m^3 (box minus grains)",
+        meta.saturation_rule, meta.saturation_lo[0], meta.saturation_hi[0], meta.saturation_lo[1],
+        meta.saturation_hi[1], meta.saturation_lo[2], meta.saturation_hi[2], meta.saturation_cells,
+        msc_scene_sample_pore_volume(&c->scene));
+  }
   return msc_h5_open(c->opt->result_path, &meta, c->opt->resume, c->cur.seq, c->cur.stages_written,
                      c->cur.snapshots_written, &c->h5, err);
 }

@@ -114,6 +114,13 @@ typedef struct msc_run_ctx {
 /* observe.c */
 /* A reduction request that fills the context's lattice-unit force, pressure, viscous and torque arrays. */
 void msc_run_reduction_init(msc_run_ctx *c, msc_reduction *red);
+/* The sample region of S_r and theta_w in lattice cells (docs/observables.md): the scene's region box
+ * (msc_scene_saturation_box) as [lo, hi) per axis in cells of the lattice (cell i spans [i, i + 1)), clipped
+ * to it (the domain is every cell, 0 to n). False while the box is not known (a packing not generated yet);
+ * lo = hi = 0 then. The box's volume in cells: msc_run_sample_volume_cells. */
+bool msc_run_sample_cells(const msc_scene *s, const msc_lattice_params *lat, msc_region_rule *rule,
+                          double lo[3], double hi[3]);
+double msc_run_sample_volume_cells(const double lo[3], const double hi[3]);
 int msc_run_observe(msc_run_ctx *c, msc_error *err);
 int msc_run_emit_record(msc_run_ctx *c, msc_error *err);
 int msc_run_emit_stage(msc_run_ctx *c, const char *name, msc_error *err);

@@ -310,6 +310,46 @@ static int validate_dem_box(const msc_scene *s, msc_error *err) {
   return 0;
 }
 
+/* The sample region of S_r and theta_w (docs/observables.md): an explicit box lies in the domain and holds
+ * some volume; "packing" needs a packing. */
+static int validate_saturation_region(const msc_scene *s, msc_error *err) {
+  const msc_saturation_region *r = &s->saturation_region;
+  const char *P = "/scene/saturation_region";
+  char p[64];
+  switch (r->rule) {
+  case MSC_REGION_AUTO:
+  case MSC_REGION_DOMAIN:
+    return 0;
+  case MSC_REGION_PACKING:
+    if (!s->packing.enabled)
+      return msc_error_set(err, P,
+                           "\"packing\" is the box of the scene's packing: this scene has no packing");
+    return 0;
+  case MSC_REGION_BOX:
+    break;
+  default:
+    return msc_error_set(err, P, "unknown region rule %d", (int)r->rule);
+  }
+  if (check_vec_finite("/scene/saturation_region/lo", r->lo, err)) return -1;
+  if (check_vec_finite("/scene/saturation_region/hi", r->hi, err)) return -1;
+  for (int a = 0; a < 3; a++) {
+    const double lo = s->origin[a], hi = s->origin[a] + s->size[a], tol = 1e-9 * s->size[a];
+    pathf(p, sizeof p, "%s/hi/%d", P, a);
+    if (!(r->hi[a] > r->lo[a]))
+      return msc_error_set(err, p, "the box is empty along %s: hi %g m must exceed lo %g m", axis_name(a),
+                           r->hi[a], r->lo[a]);
+    if (r->hi[a] > hi + tol)
+      return msc_error_set(err, p, "%s = %g m is outside the domain [%g, %g] m", axis_name(a), r->hi[a], lo,
+                           hi);
+    pathf(p, sizeof p, "%s/lo/%d", P, a);
+    if (r->lo[a] < lo - tol)
+      return msc_error_set(err, p, "%s = %g m is outside the domain [%g, %g] m", axis_name(a), r->lo[a], lo,
+                           hi);
+  }
+  return 0;
+}
+
+/* Pore volume of the whole domain: the bound of a liquid volume. */
 static double pore_volume(const msc_scene *s) {
   double v = s->size[0] * s->size[1] * s->size[2];
   /* overlaps are ignored: they are small by the overlap rule, and ignoring them errs on the strict side */
@@ -454,8 +494,13 @@ static bool stage_needs_two_fluids(msc_stage_kind k) {
 static int validate_stages(const msc_scene *s, msc_error *err) {
   char p[256];
   if (s->n_stages > 0 && !s->stages) return msc_error_set(err, "/protocol", "stage array missing");
-  double vp = pore_volume(s);
-  double v_now = initial_liquid_volume(s); /* NAN when unknown: monotonicity checks are skipped */
+  /* vp bounds a liquid volume; vs, the sample region's pore volume (NAN until a packing is generated),
+   * converts a degree of saturation S_r = V_w / vs into a volume (docs/observables.md). The liquid so far is
+   * followed as a volume (v_now) and as a saturation (s_now), each NAN when unknown: a check is skipped
+   * when its side is. */
+  const double vp = pore_volume(s), vs = msc_scene_sample_pore_volume(s);
+  double v_now = initial_liquid_volume(s);
+  double s_now = isfinite(v_now) && vs > 0.0 ? v_now / vs : NAN;
   for (int k = 0; k < s->n_stages; k++) {
     const msc_stage *st = &s->stages[k];
     const char *kw = msc_stage_kind_name(st->kind);
@@ -502,7 +547,7 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
         pathf(p, sizeof p, "/protocol/%d/increments", k);
         return msc_error_set(err, p, "must be >= 1 (got %d)", st->increments);
       }
-      double target;
+      double target, target_s;
       if (has_v) {
         pathf(p, sizeof p, "/protocol/%d/to_volume", k);
         if (!isfinite(st->to_volume) || st->to_volume < 0.0)
@@ -517,14 +562,23 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
         if (st->to_volume > vp)
           return msc_error_set(err, p, "%g m^3 exceeds the pore volume %g m^3", st->to_volume, vp);
         target = st->to_volume;
+        target_s = vs > 0.0 ? target / vs : NAN;
       } else {
         pathf(p, sizeof p, "/protocol/%d/to_saturation", k);
         if (check_range(p, st->to_saturation, 0.0, 1.0, err)) return -1;
         if (st->to_saturation <= 0.0)
           return msc_error_set(err, p, "must be > 0 (got %g): some liquid must remain", st->to_saturation);
-        target = st->to_saturation * vp;
+        target_s = st->to_saturation;
+        target = target_s * vs;
       }
-      if (isfinite(v_now)) {
+      if (!(isfinite(v_now) && isfinite(target)) && isfinite(s_now) && isfinite(target_s)) {
+        /* compare as saturations: the sample's pore volume is not known yet (a packing) */
+        if (cond ? !(target_s > s_now) : !(target_s < s_now))
+          return msc_error_set(err, p,
+                               "%s must %s the degree of saturation: target %g is not %s the saturation "
+                               "before this stage, %g",
+                               kw, cond ? "raise" : "lower", target_s, cond ? "above" : "below", s_now);
+      } else if (isfinite(v_now) && isfinite(target)) {
         if (cond && !(target > v_now))
           return msc_error_set(
               err, p,
@@ -540,6 +594,7 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
       }
       /* with a known pore volume the target is known even when the start was not */
       v_now = target;
+      s_now = target_s;
       break;
     }
     case MSC_STAGE_REMOVE_WALLS:
@@ -572,7 +627,7 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
       pathf(p, sizeof p, "/protocol/%d/saturations", k);
       if (st->n_saturations <= 0 || !st->saturations)
         return msc_error_set(err, p, "must list at least one degree of saturation");
-      double prev = isfinite(v_now) && vp > 0.0 ? v_now / vp : NAN;
+      double prev = s_now;
       for (int i = 0; i < st->n_saturations; i++) {
         double sr = st->saturations[i];
         pathf(p, sizeof p, "/protocol/%d/saturations/%d", k, i);
@@ -582,7 +637,8 @@ static int validate_stages(const msc_scene *s, msc_error *err) {
                                wet ? "increase the saturation" : "decrease the saturation", sr, prev);
         prev = sr;
       }
-      v_now = prev * vp;
+      s_now = prev;
+      v_now = prev * vs;
       break;
     }
     }
@@ -625,6 +681,7 @@ int msc_scene_validate(const msc_scene *scene, msc_error *err) {
   if (scene->n_fluids == 0 && scene->n_grains == 0 && !scene->packing.enabled)
     return msc_error_set(err, "/scene",
                          "a dry scene (no fluids) needs grains or a packing: there is nothing to simulate");
+  if (validate_saturation_region(scene, err)) return -1;
   if (validate_water(scene, err)) return -1;
   if (validate_numerics(scene, err)) return -1;
   if (validate_stages(scene, err)) return -1;

@@ -381,7 +381,7 @@ static void report(const char *scene, const char *what, const double *gpu, const
 
 typedef struct run_out {
   double *phi, *p, *u, *solid;
-  double red[7];
+  double red[8];
   double *force; /* 18 per sphere: force, pressure part, viscous part, torque, coupling force and torque */
   double applied[2];
   double seconds;
@@ -435,6 +435,9 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   if (!f) return -1;
   msc_reduction r;
   memset(&r, 0, sizeof r);
+  /* a sample region cutting cells on every face (docs/observables.md): its fluid volume, on each backend */
+  for (int d = 0; d < 3; d++)
+    r.region_lo[d] = s->lat.n[d] / 4 + 0.3, r.region_hi[d] = s->lat.n[d] - s->lat.n[d] / 5 - 0.6;
   if (ns) {
     r.force = f, r.force_pressure = f + 3 * ns, r.force_viscous = f + 6 * ns, r.torque = f + 9 * ns;
     r.force_coupling = f + 12 * ns, r.torque_coupling = f + 15 * ns;
@@ -446,6 +449,7 @@ static int collect(const msc_backend_ops *ops, msc_backend *b, const gpu_scene *
   }
   o->red[0] = r.volume_liquid, o->red[1] = r.volume_fluid, o->red[2] = r.kinetic_energy;
   o->red[3] = r.max_speed, o->red[4] = r.phi_min, o->red[5] = r.phi_max, o->red[6] = r.kinetic_energy_liquid;
+  o->red[7] = r.volume_fluid_region;
   if (!r.finite) fprintf(stderr, "%s: %s reports non-finite values\n", s->name, ops->name);
   memcpy(o->force, f, (size_t)ns * 18 * sizeof(double));
   free(f);
@@ -552,6 +556,7 @@ static void compare(const gpu_scene *s, const char *tag, const run_out *g, const
   report(name, "volume,cells", g->red, c->red, 2, tol);
   report(name, "kinetic energy", g->red + 2, c->red + 2, 1, tol);
   report(name, "liquid kinetic energy", g->red + 6, c->red + 6, 1, tol);
+  report(name, "sample region cells", g->red + 7, c->red + 7, 1, tol);
   report(name, "max speed", g->red + 3, c->red + 3, 1, tol);
   report(name, "phi range", g->red + 4, c->red + 4, 2, tol);
   const int ns = s->n_spheres;

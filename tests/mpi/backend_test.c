@@ -29,6 +29,8 @@ typedef struct outcome {
   double *phi, *pressure, *velocity;
   msc_reduction r;
   double force[4][3], fp[4][3], fv[4][3], torque[4][3];
+  double
+      region_fluid_by_hand; /* fluid volume of r's sample region (cells), summed on the fetched solid map */
 } outcome;
 
 static void outcome_free(outcome *o) {
@@ -89,6 +91,11 @@ static int run_scene(const msc_backend_ops *ops, const gpu_scene *s0, outcome *o
   o->r.force_pressure = &o->fp[0][0];
   o->r.force_viscous = &o->fv[0][0];
   o->r.torque = &o->torque[0][0];
+  /* a sample region (docs/observables.md) that crosses the ranks' slabs and cuts cells on every face */
+  for (int d = 0; d < 3; d++) {
+    o->r.region_lo[d] = s.lat.n[d] / 4 + 0.3;
+    o->r.region_hi[d] = s.lat.n[d] - s.lat.n[d] / 5 - 0.6;
+  }
   if (ops->reduce(b, &o->r, err)) goto done;
   o->pressure = malloc(n * sizeof(double));
   o->velocity = malloc(3 * n * sizeof(double));
@@ -101,6 +108,14 @@ static int run_scene(const msc_backend_ops *ops, const gpu_scene *s0, outcome *o
       ops->fetch_field(b, MSC_FIELD_VELOCITY, o->velocity, err) ||
       (o->phi && ops->fetch_field(b, MSC_FIELD_PHI, o->phi, err)))
     goto done;
+  if (ops->fetch_field(b, MSC_FIELD_SOLID, o->pressure, err)) goto done; /* the pressure is compared: reuse */
+  o->region_fluid_by_hand = 0;
+  for (int z = 0; z < s.lat.n[2]; z++)
+    for (int y = 0; y < s.lat.n[1]; y++)
+      for (int x = 0; x < s.lat.n[0]; x++)
+        if (o->pressure[(size_t)x + (size_t)s.lat.n[0] * ((size_t)y + (size_t)s.lat.n[1] * z)] == 0.0)
+          o->region_fluid_by_hand += msc_reduction_region_weight(&o->r, x, y, z);
+  if (ops->fetch_field(b, MSC_FIELD_PRESSURE, o->pressure, err)) goto done;
   rc = 0;
 done:
   ops->destroy(b);
@@ -214,6 +229,11 @@ int main(int argc, char **argv) {
                 mo.r.phi_min == ro.r.phi_min && mo.r.phi_max == ro.r.phi_max && mo.r.finite == ro.r.finite,
             "%s on %d ranks: cell sums differ (volume %.17g vs %.17g, energy %.17g vs %.17g)", s.name, size,
             mo.r.volume_liquid, ro.r.volume_liquid, mo.r.kinetic_energy, ro.r.kinetic_energy);
+      CHECK(mo.r.volume_fluid_region == ro.r.volume_fluid_region &&
+                fabs(ro.r.volume_fluid_region - ro.region_fluid_by_hand) <= 1e-12 * ro.region_fluid_by_hand &&
+                ro.region_fluid_by_hand > 0,
+            "%s on %d ranks: fluid cells of the sample region %.17g, reference %.17g, by hand %.17g", s.name,
+            size, mo.r.volume_fluid_region, ro.r.volume_fluid_region, ro.region_fluid_by_hand);
       const int ns = s.n_spheres;
       const double fmax_ = max_abs3((const double(*)[3])ro.force, ns) + 1e-300;
       /* a torque term is r x (force term) with |r| <= R + 1: its bound scales with the force's times R */

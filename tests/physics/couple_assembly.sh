@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # A small wet assembly end to end (DESIGN section 7 item 9, issue 5 item 7, docs/dem.md "Wet assemblies";
 # label physics): tests/physics/specs/wet-assembly.json packs 24 quartz grains (80-90 um, 10 cells per
-# smallest radius, 72^3 cells) with six walls, seeds a drop at every contact or gap < 5 um (S_r 0.03 of the
-# box's void), removes the walls (they hold the grains in the DEM only, so no lattice cell changes), lets the
-# sample stand 900 steps, adds one wetting increment to S_r 0.04 and relaxes 600 steps.
+# smallest radius, 72^3 cells) with six walls, seeds a drop at every contact or gap < 5 um (S_r 0.041 of the
+# packing's pores, which is 0.03 of the whole box's void), removes the walls (they hold the grains in the DEM
+# only, so no lattice cell changes), lets the sample stand 900 steps, adds one wetting increment to S_r 0.055
+# (0.04 of the box's void) and relaxes 600 steps.
 # Checks and bounds:
 #  1. the run succeeds (no divergence, every stage reached);
 #  2. the sample stands: no bridge opens (no pair seeded within 5 um separates by more than 0.1 cells), and no

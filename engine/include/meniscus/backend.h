@@ -43,8 +43,15 @@ typedef struct msc_solids {
 
 /* Per-record reductions; arrays are caller-owned and sized 3 * n_spheres (may be NULL when no spheres). */
 typedef struct msc_reduction {
-  double volume_liquid;         /* sum of phi over fluid cells (cells) */
-  double volume_fluid;          /* number of fluid (non-solid) cells */
+  double volume_liquid; /* sum of phi over fluid cells (cells) */
+  double volume_fluid;  /* number of fluid (non-solid) cells */
+  /* The sample region of S_r and theta_w (docs/observables.md), set by the caller: the box [region_lo[a],
+   * region_hi[a]) along each axis a, in cells of the whole lattice (cell i spans [i, i + 1)). A cell counts
+   * with the fraction of it inside the box (msc_reduction_region_weight), so the box's volume is exact rather
+   * than rounded to whole cells; an empty box (as memset leaves it) counts nothing. volume_fluid_region
+   * receives the fluid volume inside it (cells); collective backends sum it over ranks. */
+  double region_lo[3], region_hi[3];
+  double volume_fluid_region;
   double max_speed;             /* max |u| over fluid cells */
   double kinetic_energy;        /* sum 1/2 rho u^2 */
   double kinetic_energy_liquid; /* sum 1/2 rho u^2 phi, phi clamped to [0, 1]: the liquid's share */
@@ -67,6 +74,19 @@ typedef struct msc_reduction {
    * backends skip their sums' messages together). */
   bool forces_only;
 } msc_reduction;
+
+/* The share of cell i, [i, i + 1), inside [lo, hi) along one axis: 1 inside, 0 outside, the overlap at a
+ * face. Written out in engine/cuda/reduce.cu (device code) as well: keep the two the same. */
+static inline double msc_region_axis_weight(double lo, double hi, int i) {
+  const double w = (hi < i + 1.0 ? hi : i + 1.0) - (lo > i ? lo : (double)i);
+  return w > 0.0 ? w : 0.0;
+}
+/* The share of cell (x, y, z) of the whole lattice inside the reduction's region. */
+static inline double msc_reduction_region_weight(const msc_reduction *r, int x, int y, int z) {
+  return msc_region_axis_weight(r->region_lo[0], r->region_hi[0], x) *
+         msc_region_axis_weight(r->region_lo[1], r->region_hi[1], y) *
+         msc_region_axis_weight(r->region_lo[2], r->region_hi[2], z);
+}
 
 typedef struct msc_backend msc_backend; /* opaque, owned by the implementation */
 struct msc_dem;                         /* meniscus/dem.h (attach_dem) */

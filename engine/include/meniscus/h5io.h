@@ -29,6 +29,12 @@ typedef struct msc_h5_meta {
   int grid[3];                /* lattice cells per axis (0 for dry) */
   double dx;                  /* m */
   double origin[3];           /* m */
+  /* the sample region of /series/saturation, /series/water_content and /stages/saturation
+   * (docs/observables.md): its rule ("domain", "packing", "box"; NULL: no attributes), its box in m (clipped
+   * to the lattice) and its volume in cells */
+  const char *saturation_rule;
+  double saturation_lo[3], saturation_hi[3];
+  double saturation_cells;
 } msc_h5_meta;
 
 typedef struct msc_snapshot {

@@ -74,6 +74,13 @@ typedef struct msc_run_report {
   msc_plan plan;
   char backend[16]; /* "cpu" or "cuda" as device "auto" would place it here */
   long steps_estimate;
+  /* The sample region of S_r and theta_w (docs/observables.md): the rule it resolved to, and when known (a
+   * packing's box is known once the packing is generated, when the run starts) its box in m and the same
+   * box in lattice cells [cells_lo, cells_hi) (a face cell counts with its share; zero for a dry scene). */
+  msc_region_rule saturation_rule;
+  bool saturation_known;
+  double saturation_lo[3], saturation_hi[3];
+  double saturation_cells_lo[3], saturation_cells_hi[3];
 } msc_run_report;
 
 /* Validates, derives units, stability and plan; never runs. 0 if the scene could run. */

@@ -87,6 +87,21 @@ typedef struct msc_seed_at_contacts {
   double target_saturation; /* NAN if unset */
 } msc_seed_at_contacts;
 
+/* The sample region over which the degree of saturation and the water content are taken (docs/observables.md,
+ * "The sample region"): S_r = V_w / V_void and theta_w = V_w / V_total with V_void the fluid volume and
+ * V_total the volume of this box, V_w all the liquid. */
+typedef enum msc_region_rule {
+  MSC_REGION_AUTO = 0, /* default: the packing's box with a packing, else the domain */
+  MSC_REGION_DOMAIN,   /* "domain": the whole domain */
+  MSC_REGION_PACKING,  /* "packing": the box the packing's six walls enclosed when compaction ended */
+  MSC_REGION_BOX       /* {"lo": [...], "hi": [...]}: an explicit box in m */
+} msc_region_rule;
+
+typedef struct msc_saturation_region {
+  msc_region_rule rule;
+  double lo[3], hi[3]; /* m, MSC_REGION_BOX only (NAN otherwise) */
+} msc_saturation_region;
+
 typedef enum msc_lattice_kind {
   MSC_LATTICE_D3Q19 = 0,
   MSC_LATTICE_D3Q27 = 1,
@@ -203,8 +218,9 @@ typedef struct msc_scene {
   msc_droplet *droplets;
   int n_droplets;
   msc_seed_at_contacts seed_at_contacts;
-  bool saturated;    /* water.fill = "saturated": every pore full of liquid at start */
-  double gravity[3]; /* m/s^2, default 0 */
+  bool saturated;                          /* water.fill = "saturated": every pore full of liquid at start */
+  msc_saturation_region saturation_region; /* scene.saturation_region; default MSC_REGION_AUTO */
+  double gravity[3];                       /* m/s^2, default 0 */
   msc_numerics numerics;
   msc_stage *stages;
   int n_stages;
@@ -229,6 +245,18 @@ int msc_scene_validate(const msc_scene *scene, msc_error *err);
 double msc_scene_min_radius(const msc_scene *scene);                     /* NAN without grains */
 double msc_scene_grain_contact_angle(const msc_scene *scene, int grain); /* degrees, resolved */
 const char *msc_stage_kind_name(msc_stage_kind kind);
+/* The sample region as it resolves now (docs/observables.md): the rule it resolved to (AUTO becomes PACKING
+ * or DOMAIN) and its box in m. Returns false (lo, hi NAN) while the box is not known: a packing not generated
+ * yet. */
+bool msc_scene_saturation_box(const msc_scene *scene, msc_region_rule *rule, double lo[3], double hi[3]);
+const char *msc_region_rule_name(msc_region_rule rule); /* "domain", "packing", "box" ("auto") */
+/* Volume of the sphere (centre c, radius r) inside the box [lo, hi], in m^3. An axis with periodic[a] counts
+ * the sphere's images along it; an axis the box spans whole (lo..hi = the period) is then not cut. */
+double msc_sphere_box_volume(const double c[3], double r, const double lo[3], const double hi[3],
+                             const bool periodic[3], const double period[3]);
+/* Pore volume of the sample region: the box's volume minus the grains' volume inside it (contacts' overlaps
+ * ignored), m^3; NAN while the box is not known. */
+double msc_scene_sample_pore_volume(const msc_scene *scene);
 bool msc_scene_has_free_grains(const msc_scene *scene);
 
 #ifdef __cplusplus
