@@ -89,6 +89,8 @@ void msc_lbm_cell_macro(const msc_lbm *b, size_t c, int x, int y, int z, double 
 void msc_lbm_grad_phi(const msc_lbm *b, int x, int y, int z, double grad[3], double *lap);
 /* wetting.c */
 void msc_lbm_fill_ghosts(msc_lbm *b);
+/* the halo of phi of plane z (0 .. nz - 1: its x and y halo) or the z halo plane z = -1 / nz (wetting.c) */
+void msc_lbm_fill_halo_plane(msc_lbm *b, int z);
 int msc_lbm_build_ghosts(msc_lbm *b, msc_error *err);
 /* boundary.c */
 int msc_lbm_build_solids(msc_lbm *b, const msc_solids *solids, msc_error *err);

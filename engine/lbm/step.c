@@ -4,6 +4,7 @@
  *                collision of g, then collision of h, both written to the other buffer (A/B pull scheme).
  * Kernels are specialised on the velocity sets through always-inline functions with literal Q. */
 #include <math.h>
+#include <omp.h>
 #include <string.h>
 
 #include "lbm/cpu_state.h"
@@ -362,26 +363,30 @@ MSC_INLINE void sweep(msc_lbm *b, const int Q, const int QP, const bool mrt, int
   const uint8_t *kind = b->kind;
   msc_bulk bk; /* lbmperf: cells with no solid neighbour go through step_bulk.c (bit-identical) */
   const bool bulk = msc_lbm_bulk_prepare(b, &bk);
-#pragma omp parallel for collapse(2) schedule(static) if (b->n >= MSC_LBM_OMP_MIN_CELLS)
-  for (int z = z_lo; z < z_hi; z++) {
-    for (int y = 0; y < ny; y++) {
-      const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
-      const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
-      if (bulk) {
-        msc_lbm_bulk_row(&bk, y, z, gs, gd, hs, hd);
-        if (!kind) continue; /* no solid map: the bulk path did the whole row */
-      }
-      for (int x = 0; x < nx; x++) {
-        const size_t c = row + (size_t)x;
-        if (kind && kind[c] == MSC_CELL_SOLID) continue;
-        const bool fast = row_inner && x >= 1 && x <= nx - 2 && (!kind || kind[c] == MSC_CELL_FLUID);
-        if (bulk && (!kind || kind[c] == MSC_CELL_FLUID)) continue;
-        if (fast)
-          cell_update(b, &k, Q, QP, mrt, true, c, x, y, z, gs, gd, hs, hd);
-        else
-          cell_update(b, &k, Q, QP, mrt, false, c, x, y, z, gs, gd, hs, hd);
+#pragma omp parallel if (b->n >= MSC_LBM_OMP_MIN_CELLS)
+  {
+#pragma omp for collapse(2) schedule(static) nowait
+    for (int z = z_lo; z < z_hi; z++) {
+      for (int y = 0; y < ny; y++) {
+        const bool row_inner = y >= 1 && y <= ny - 2 && z >= 1 && z <= nz - 2;
+        const size_t row = (size_t)nx * ((size_t)y + (size_t)ny * (size_t)z);
+        if (bulk) {
+          msc_lbm_bulk_row(&bk, y, z, gs, gd, hs, hd);
+          if (!kind) continue; /* no solid map: the bulk path did the whole row */
+        }
+        for (int x = 0; x < nx; x++) {
+          const size_t c = row + (size_t)x;
+          if (kind && kind[c] == MSC_CELL_SOLID) continue;
+          const bool fast = row_inner && x >= 1 && x <= nx - 2 && (!kind || kind[c] == MSC_CELL_FLUID);
+          if (bulk && (!kind || kind[c] == MSC_CELL_FLUID)) continue;
+          if (fast)
+            cell_update(b, &k, Q, QP, mrt, true, c, x, y, z, gs, gd, hs, hd);
+          else
+            cell_update(b, &k, Q, QP, mrt, false, c, x, y, z, gs, gd, hs, hd);
+        }
       }
     }
+    if (bulk) msc_lbm_bulk_fence(&bk); /* this thread's streaming stores, before the closing barrier */
   }
 }
 
@@ -456,9 +461,49 @@ void msc_lbm_sweep_planes(msc_lbm *b, int z_lo, int z_hi) {
 #undef MSC_SWEEP
 }
 
+/* phi of plane z, gathered by the bulk path, and its x and y halo (fused_step) */
+static void fused_gather_plane(msc_lbm *b, const msc_bulk *bk, int z) {
+  for (int y = 0; y < b->ny; y++) msc_lbm_bulk_phi_row(bk, y, z, b->h[b->cur], b->phi);
+  msc_lbm_fill_halo_plane(b, z);
+}
+
+/* One two-phase step with the phi gather fused into the sweep (docs/model.md section 12), for a lattice with
+ * no solid map (no wetting ghosts; the bulk path does every cell): each thread sweeps a slab of planes and
+ * gathers plane z + 1 just before it sweeps plane z, so the h rows the gather reads are still in cache when
+ * the sweep reads them (the separate gather read all of h from memory once more: 7 x 8 bytes per cell).
+ * The sweep of plane z reads phi of planes z - 1 .. z + 1 with their halo; the slab ends are shared with the
+ * neighbouring slabs and gathered before the barrier, the z halo planes (wrap or wall) after it. Every value
+ * written is the one of msc_lbm_phi_update + msc_lbm_sweep_planes (same functions, the phi and halo of a
+ * plane depend only on h, and the halo planes only on planes 0 and nz - 1), so the bits are the same. */
+static void fused_step(msc_lbm *b, const msc_bulk *bk) {
+  const int nz = b->nz;
+  const double *gs = b->g[b->cur], *hs = b->h[b->cur];
+  double *gd = b->g[1 - b->cur], *hd = b->h[1 - b->cur];
+#pragma omp parallel if (b->n >= MSC_LBM_OMP_MIN_CELLS)
+  {
+    const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+    const int z0 = (int)((long)nz * t / nt), z1 = (int)((long)nz * (t + 1) / nt);
+    if (z0 < z1) fused_gather_plane(b, bk, z0);
+    if (z1 - 1 > z0) fused_gather_plane(b, bk, z1 - 1);
+#pragma omp barrier
+    if (z0 == 0 && z1 > 0) msc_lbm_fill_halo_plane(b, -1);   /* from plane nz - 1 (wrap) or 0 (wall) */
+    if (z1 == nz && z0 < nz) msc_lbm_fill_halo_plane(b, nz); /* from plane 0 (wrap) or nz - 1 (wall) */
+    for (int z = z0; z < z1; z++) {
+      if (z + 1 < z1 - 1) fused_gather_plane(b, bk, z + 1);
+      for (int y = 0; y < b->ny; y++) msc_lbm_bulk_row(bk, y, z, gs, gd, hs, hd);
+    }
+    msc_lbm_bulk_fence(bk);
+  }
+}
+
 void msc_lbm_step_once(msc_lbm *b) {
-  msc_lbm_phi_update(b);
-  msc_lbm_sweep_planes(b, 0, b->nz);
+  msc_bulk bk;
+  if (b->two_phase && !b->phi_fresh && !b->kind && !b->n_ghosts && msc_lbm_bulk_prepare(b, &bk)) {
+    fused_step(b, &bk);
+  } else {
+    msc_lbm_phi_update(b);
+    msc_lbm_sweep_planes(b, 0, b->nz);
+  }
   b->cur = 1 - b->cur;
   b->phi_fresh = false;
   b->step++;

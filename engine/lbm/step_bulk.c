@@ -2,6 +2,7 @@
  * step_bulk_kernel.h instantiated for 1 lane (here), 2 (SSE2), 4 (AVX2) and 8 (AVX-512F) lanes (one file
  * each, step_bulk_isa.h), chosen at run time from what the CPU has. The instruction sets change only how many
  * cells one instruction updates, never the arithmetic (no FMA), so every variant gives the same bits. */
+#include <immintrin.h>
 #include <math.h>
 #include <stdint.h>
 
@@ -104,4 +105,8 @@ void msc_lbm_bulk_row(const msc_bulk *bk, int y, int z, const double *gs, double
 
 void msc_lbm_bulk_phi_row(const msc_bulk *bk, int y, int z, const double *hs, double *phi) {
   bulk_row(bk, y, z, NULL, NULL, hs, NULL, phi);
+}
+
+void msc_lbm_bulk_fence(const msc_bulk *bk) {
+  if (bk->stream) _mm_sfence();
 }

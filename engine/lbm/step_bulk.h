@@ -29,8 +29,12 @@ enum {
  * D3Q7 at 128^3 (318 + 117 MB per buffer) +10..25 %, at 64^3 (40 + 15 MB) 0..-20 %. With the AVX-512
  * prefetch of session 7 (2026-12-25, one thread, MLUPS per CPU second, ordinary -> streaming): D3Q19 + D3Q7
  * 64^3 (54.5 MB) +7..10 %, 56^3 (36.5 MB) -3 %, 48^3 (23 MB) -15 %, 32^3 -40 %; D3Q19 alone 64^3 (39.8 MB)
- * 0..+9 %, 56^3 (26.7 MB) -20 %: from 48 MiB on. */
-#define MSC_LBM_BULK_STREAM_MIN_BYTES ((size_t)48 << 20)
+ * 0..+9 %, 56^3 (26.7 MB) -20 %: from 48 MiB on then. Those small-lattice losses were the store fence after
+ * every row (msc_lbm_bulk_fence): with one fence per sweep (2026-12-25, session 8, one thread, ordinary ->
+ * streaming, best of 2): D3Q19 + D3Q7 24^3 (2.9 MB) 48.9 -> 48.3, 32^3 (6.8 MB) 50.9 -> 50.9, 40^3
+ * (13.3 MB) 48.3 -> 55.3, 48^3 (23 MB) 43.0 -> 56.2; D3Q19 alone 32^3 (5.0 MB) 89.4 -> 110.4, 40^3 96.7 ->
+ * 126.7, 48^3 94.0 -> 116.6, 56^3 90.9 -> 133.3, 64^3 81.8 -> 132.5: from 4 MiB on (beyond the 1 MiB L2). */
+#define MSC_LBM_BULK_STREAM_MIN_BYTES ((size_t)4 << 20)
 
 /* Per-sweep context of the bulk path (built before the parallel loop, read-only inside it). */
 typedef struct msc_bulk {
@@ -57,9 +61,14 @@ typedef struct msc_bulk {
  * the link-force option (docs/model.md 3.1) included; false: the generic path does every cell (variant
  * GENERIC, a CPU or lattice the bulk path does not cover). */
 bool msc_lbm_bulk_prepare(const msc_lbm *b, msc_bulk *bk);
-/* Collides every such cell of row (y, z): g (and h) from gs (hs) into gd (hd). */
+/* Collides every such cell of row (y, z): g (and h) from gs (hs) into gd (hd); with streaming stores
+ * (bk->stream) the caller ends its rows with msc_lbm_bulk_fence. */
 void msc_lbm_bulk_row(const msc_bulk *bk, int y, int z, const double *gs, double *gd, const double *hs,
                       double *hd);
+/* Orders the streaming stores of this thread's rows before what follows (the sweep's closing barrier): once
+ * per thread and sweep, after its last row. A fence after every row instead stalled the start of the next
+ * one (20 % of the samples at 64^3 in perf, one thread, 2026-12-25). */
+void msc_lbm_bulk_fence(const msc_bulk *bk);
 /* phi of every such cell of row (y, z): the sum of the h streamed into it, into the padded grid */
 void msc_lbm_bulk_phi_row(const msc_bulk *bk, int y, int z, const double *hs, double *phi);
 /* the variant msc_lbm_bulk_prepare picks for MSC_LBM_KERNEL_AUTO on this CPU */

@@ -525,7 +525,6 @@ BK_TARGET void BK_CAT(msc_lbm_bulk_row_, BK_SUFFIX)(const msc_bulk *bk, int y, i
                phi);
     x = e;
   }
-  _mm_sfence(); /* order the streaming stores before the sweep's closing barrier */
 }
 #endif
 

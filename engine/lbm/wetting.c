@@ -161,20 +161,28 @@ int msc_lbm_build_ghosts(msc_lbm *b, msc_error *err) {
 
 /* Halo of the padded phi grid, axis by axis (x, then y over the padded x range, then z over padded x and y),
  * so edges and corners follow: periodic axes copy, wall axes take the wetting ghost of the face, whose probe
- * is the first cell centre (d = 1). */
-static void fill_halo(msc_lbm *b) {
+ * is the first cell centre (d = 1). Plane z of 0 .. nz - 1: its x and y halo (reads that plane only);
+ * z = -1 or nz: the z halo plane (reads planes 0 and nz - 1 with their x and y halo). The x and y halo of a
+ * plane read nothing outside it, so the planes may be done in any order (the fused step of step.c). */
+void msc_lbm_fill_halo_plane(msc_lbm *b, int z) {
   double *phi = b->phi;
   const int n[3] = {b->nx, b->ny, b->nz};
   const double fw = 4.0 / b->lat.width_lat;
-  for (int d = 0; d < 3; d++) {
+  const bool zplane = z < 0 || z >= n[2];
+  for (int d = zplane ? 2 : 0; d < (zplane ? 3 : 2); d++) {
     const int d1 = (d + 1) % 3, d2 = (d + 2) % 3;
-    /* ranges of the other axes: padded for axes already done (index < d) */
-    const int lo1 = d1 < d ? -1 : 0, hi1 = d1 < d ? n[d1] : n[d1] - 1;
-    const int lo2 = d2 < d ? -1 : 0, hi2 = d2 < d ? n[d2] : n[d2] - 1;
+    /* ranges of the other axes: padded for axes already done (index < d); z is the plane's own for d < 2 */
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+      lo[a] = a < d ? -1 : 0;
+      hi[a] = a < d ? n[a] : n[a] - 1;
+    }
+    if (!zplane) lo[2] = hi[2] = z;
     const bool periodic = b->lat.boundary[d] == MSC_BOUNDARY_PERIODIC;
     const double sh_lo = b->face_cos[d][0] * fw, sh_hi = b->face_cos[d][1] * fw;
-    for (int j2 = lo2; j2 <= hi2; j2++)
-      for (int j1 = lo1; j1 <= hi1; j1++) {
+    const bool do_lo = !zplane || z < 0, do_hi = !zplane || z >= n[2]; /* z halo: one side per call */
+    for (int j2 = lo[d2]; j2 <= hi[d2]; j2++)
+      for (int j1 = lo[d1]; j1 <= hi[d1]; j1++) {
         int p[3];
         p[d1] = j1;
         p[d2] = j2;
@@ -187,11 +195,11 @@ static void fill_halo(msc_lbm *b) {
         p[d] = n[d] - 1;
         const size_t last = msc_lbm_pad(b, p[0], p[1], p[2]);
         if (periodic) {
-          phi[g_lo] = phi[last];
-          phi[g_hi] = phi[first];
+          if (do_lo) phi[g_lo] = phi[last];
+          if (do_hi) phi[g_hi] = phi[first];
         } else {
-          phi[g_lo] = logistic(logit_clamped(phi[first]) + sh_lo);
-          phi[g_hi] = logistic(logit_clamped(phi[last]) + sh_hi);
+          if (do_lo) phi[g_lo] = logistic(logit_clamped(phi[first]) + sh_lo);
+          if (do_hi) phi[g_hi] = logistic(logit_clamped(phi[last]) + sh_hi);
         }
       }
   }
@@ -207,5 +215,7 @@ void msc_lbm_fill_ghosts(msc_lbm *b) {
     for (int m = 0; m < gh[i].n_corners; m++) pf += gh[i].weight[m] * phi[gh[i].corner[m]];
     phi[gh[i].pad] = logistic(logit_clamped(pf) + gh[i].shift);
   }
-  fill_halo(b);
+  for (int z = 0; z < b->nz; z++) msc_lbm_fill_halo_plane(b, z);
+  msc_lbm_fill_halo_plane(b, -1);
+  msc_lbm_fill_halo_plane(b, b->nz);
 }

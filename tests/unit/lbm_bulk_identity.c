@@ -2,7 +2,8 @@
  * of tests/gpu/scenes.h (periodic drops at ratio 1000 and 100, D3Q27 + D3Q15 with harmonic viscosity, BGK, a
  * sessile drop on a wall face, layered Poiseuille between walls, a sphere doublet with a bridge, the volume
  * change operator, a single-phase channel with a sphere, a plane and a wall, a moving sphere) plus a
- * single-phase fluid at rest from p* = 0 (signed zeros) and a single-phase pressure pulse, run with every
+ * single-phase fluid at rest from p* = 0 (signed zeros), a single-phase pressure pulse and the sessile drop
+ * on a lattice large enough for several threads (the fused phi gather of step.c), run with every
  * SIMD variant this CPU has and with the generic path only. Tolerance: none, the checkpoint blobs
  * (populations, phi, step, reference density) must be byte-identical, because the CUDA backend is compared
  * against the CPU step and checkpoint restore must continue bit-identically (docs/model.md section 12). */
@@ -49,8 +50,20 @@ int main(void) {
     check_scene(&s, NULL);
     free(s.phi);
   }
-  /* one fluid at rest from p* = 0: every population stays a (signed) zero */
+  /* the sessile drop on a wall face above MSC_LBM_OMP_MIN_CELLS: the fused gather + sweep of step.c splits
+   * the planes among the threads (slab ends and the wall's z halo planes filled across the split) */
   gpu_scene s;
+  REQUIRE(scene_make(3, &s) == 0, "scene 3");
+  free(s.phi);
+  s.name = "sessile-wall-threads";
+  s.lat.n[0] = 40, s.lat.n[1] = 36, s.lat.n[2] = 29;
+  scene_plan(&s);
+  s.phi = scene_fill_phi(&s, sdf_sessile);
+  REQUIRE(s.phi != NULL && scene_cells(&s) >= MSC_LBM_OMP_MIN_CELLS, "sessile-wall-threads");
+  s.steps = 12;
+  check_scene(&s, NULL);
+  free(s.phi);
+  /* one fluid at rest from p* = 0: every population stays a (signed) zero */
   memset(&s, 0, sizeof s);
   s.name = "single-phase-rest";
   scene_lat(&s.lat, 20, 18, 16, 1, 1, 0.1, 0.1);
