@@ -17,10 +17,9 @@
  *    CPU's. Cluster ids in the order of each cluster's lowest part root = its first cell in scan order: the
  *    CPU's numbering.
  * 5. For the record's suction (the backend's cluster_sums op): each cell's cluster label on the device, then
- *    per cluster and tier (weighted cells clear of solids, weighted cells, every cell: msc_cluster_cell_sums,
- *    the rule of msc_fluid_cluster_sums) the sum of weight times lattice pressure and of the weights,
- *    atomicAdd per warp where the warp's cells share a cluster (the usual case: one large gas cluster would
- *    otherwise serialise n atomics on one address), per cell elsewhere. */
+ *    per cluster and tier (bulk phi clear of solids, bulk phi, every cell: msc_fluid_cluster_sums) the sum of
+ *    the lattice pressure and the count, atomicAdd per warp where the warp's cells share a cluster (the usual
+ *    case: one large gas cluster would otherwise serialise n atomics on one address), per cell elsewhere. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -186,7 +185,8 @@ __global__ void cc_label_kernel(msc_cu_view v, const int32_t *parent, const int3
 /* step 5: the pressure sums of the clusters (msc_fluid_cluster_sums, tier by tier); all 32 lanes of a warp
  * walk the cells together, so the warp-wide shuffles see every lane */
 template <int Q>
-__global__ void cc_sums_kernel(msc_cu_view v, bool liquid, const int32_t *label, double *psum, double *pwt) {
+__global__ void cc_sums_kernel(msc_cu_view v, bool liquid, const int32_t *label, double *psum,
+                               unsigned long long *pcnt) {
   const unsigned full = 0xffffffffu, lane = threadIdx.x & 31u;
   const int nd[3] = {v.nx, v.ny, v.nz};
   const size_t stride = (size_t)gridDim.x * blockDim.x;
@@ -194,16 +194,17 @@ __global__ void cc_sums_kernel(msc_cu_view v, bool liquid, const int32_t *label,
     const size_t c = base + lane;
     const int32_t l = c < v.n ? label[c] : -1;
     double s[MSC_PRESSURE_TIERS] = {0, 0, 0};
-    double k[MSC_PRESSURE_TIERS] = {0, 0, 0};
+    unsigned long long k[MSC_PRESSURE_TIERS] = {0, 0, 0};
     if (l >= 0) {
       int x, y, z;
       cc_xyz(v, c, &x, &y, &z);
       const double p = cu_cell_pressure<Q, true>(v, c, x, y, z);
-      const double phi = v.phi[cu_pad(v, x, y, z)];
-      /* the cube scan only where the cell has weight (msc_cluster_cell_sums reads near only there) */
-      const bool near = msc_bulk_weight(phi, liquid) > 0.0 && v.kind &&
-                        msc_near_solid_cell(v.kind, MSC_CELL_SOLID, nd, v.periodic, x, y, z);
-      msc_cluster_cell_sums(phi, p, liquid, near, s, k);
+      const bool bulk = msc_bulk_phi(v.phi[cu_pad(v, x, y, z)], liquid);
+      const bool near =
+          bulk && v.kind && msc_near_solid_cell(v.kind, MSC_CELL_SOLID, nd, v.periodic, x, y, z);
+      if (bulk && !near) s[0] = p, k[0] = 1;
+      if (bulk) s[1] = p, k[1] = 1;
+      s[2] = p, k[2] = 1;
     }
     const int32_t l0 = __shfl_sync(full, l, 0);
     if (__all_sync(full, l == l0)) {
@@ -215,15 +216,15 @@ __global__ void cc_sums_kernel(msc_cu_view v, bool liquid, const int32_t *label,
         }
       if (lane == 0)
         for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
-          if (k[t] > 0.0) {
+          if (k[t]) {
             atomicAdd(&psum[MSC_PRESSURE_TIERS * (size_t)l0 + t], s[t]);
-            atomicAdd(&pwt[MSC_PRESSURE_TIERS * (size_t)l0 + t], k[t]);
+            atomicAdd(&pcnt[MSC_PRESSURE_TIERS * (size_t)l0 + t], k[t]);
           }
     } else if (l >= 0) {
       for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
-        if (k[t] > 0.0) {
+        if (k[t]) {
           atomicAdd(&psum[MSC_PRESSURE_TIERS * (size_t)l + t], s[t]);
-          atomicAdd(&pwt[MSC_PRESSURE_TIERS * (size_t)l + t], k[t]);
+          atomicAdd(&pcnt[MSC_PRESSURE_TIERS * (size_t)l + t], k[t]);
         }
     }
   }
@@ -363,28 +364,33 @@ static int cc_sums(msc_cu *b, const msc_cu_view &v, bool liquid, const int32_t *
                    cc_mem *mem, msc_cluster_sums *sums, msc_error *err) {
   const size_t slots = (size_t)(count > 0 ? count : 1) * MSC_PRESSURE_TIERS;
   sums->pressure = (double *)calloc(slots, sizeof *sums->pressure);
-  sums->weight = (double *)calloc(slots, sizeof *sums->weight);
-  if (!sums->pressure || !sums->weight)
+  sums->cells = (long *)calloc(slots, sizeof *sums->cells);
+  if (!sums->pressure || !sums->cells)
     return msc_error_set(err, "", "cuda clusters: out of host memory for %d clusters' sums", count);
   sums->count = count;
   if (count == 0) return 0;
-  double *psum_d, *pwt_d;
+  double *psum_d;
+  unsigned long long *pcnt_d;
   if (cc_alloc(mem, (void **)&psum_d, slots * sizeof *psum_d, err) ||
-      cc_alloc(mem, (void **)&pwt_d, slots * sizeof *pwt_d, err))
+      cc_alloc(mem, (void **)&pcnt_d, slots * sizeof *pcnt_d, err))
     return -1;
   MSC_CU(cudaMemsetAsync(psum_d, 0, slots * sizeof *psum_d, b->stream));
-  MSC_CU(cudaMemsetAsync(pwt_d, 0, slots * sizeof *pwt_d, b->stream));
+  MSC_CU(cudaMemsetAsync(pcnt_d, 0, slots * sizeof *pcnt_d, b->stream));
   const unsigned nb = (unsigned)((b->n + 255) / 256 < 4096 ? (b->n + 255) / 256 : 4096);
   if (b->q == 27)
-    cc_sums_kernel<27><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pwt_d);
+    cc_sums_kernel<27><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pcnt_d);
   else
-    cc_sums_kernel<19><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pwt_d);
+    cc_sums_kernel<19><<<nb, 256, 0, b->stream>>>(v, liquid, label_d, psum_d, pcnt_d);
   MSC_CU_LAUNCHED("cc_sums");
+  unsigned long long *hc = (unsigned long long *)malloc(slots * sizeof *hc);
+  if (!hc) return msc_error_set(err, "", "cuda clusters: out of host memory for %d clusters' sums", count);
   cudaError_t e =
       cudaMemcpyAsync(sums->pressure, psum_d, slots * sizeof *psum_d, cudaMemcpyDeviceToHost, b->stream);
   if (e == cudaSuccess)
-    e = cudaMemcpyAsync(sums->weight, pwt_d, slots * sizeof *pwt_d, cudaMemcpyDeviceToHost, b->stream);
+    e = cudaMemcpyAsync(hc, pcnt_d, slots * sizeof *hc, cudaMemcpyDeviceToHost, b->stream);
   if (e == cudaSuccess) e = cudaStreamSynchronize(b->stream);
+  for (size_t i = 0; e == cudaSuccess && i < slots; i++) sums->cells[i] = (long)hc[i];
+  free(hc);
   MSC_CU(e);
   return 0;
 }

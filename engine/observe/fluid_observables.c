@@ -33,7 +33,7 @@ static uint8_t *near_solid_map(const msc_cluster_grid *g, msc_error *err) {
 void msc_cluster_sums_free(msc_cluster_sums *s) {
   if (!s) return;
   free(s->pressure);
-  free(s->weight);
+  free(s->cells);
   memset(s, 0, sizeof *s);
 }
 
@@ -49,49 +49,50 @@ int msc_fluid_cluster_sums(const msc_cluster_grid *grid, const double *phi, cons
   const size_t n = (size_t)grid->n[0] * grid->n[1] * grid->n[2];
   uint8_t *near = near_solid_map(grid, err);
   double *sum = calloc((size_t)m * MSC_PRESSURE_TIERS, sizeof *sum);
-  double *wt = calloc((size_t)m * MSC_PRESSURE_TIERS, sizeof *wt);
-  if (!near || !sum || !wt) {
+  long *cnt = calloc((size_t)m * MSC_PRESSURE_TIERS, sizeof *cnt);
+  if (!near || !sum || !cnt) {
     free(near);
     free(sum);
-    free(wt);
+    free(cnt);
     return msc_error_set(err, "", "out of memory for cluster pressures (%d clusters)", m);
   }
   for (size_t i = 0; i < n; i++) {
     int32_t l = clusters->label[i];
     if (l < 0) continue;
-    msc_cluster_cell_sums(phi[i], pressure[i], liquid, near[i], sum + MSC_PRESSURE_TIERS * (size_t)l,
-                          wt + MSC_PRESSURE_TIERS * (size_t)l);
+    bool bulk = msc_bulk_phi(phi[i], liquid);
+    /* tier 0: strict bulk, tier 1: bulk near solids, tier 2: any cell of the cluster */
+    if (bulk && !near[i]) {
+      sum[MSC_PRESSURE_TIERS * l] += pressure[i];
+      cnt[MSC_PRESSURE_TIERS * l]++;
+    }
+    if (bulk) {
+      sum[MSC_PRESSURE_TIERS * l + 1] += pressure[i];
+      cnt[MSC_PRESSURE_TIERS * l + 1]++;
+    }
+    sum[MSC_PRESSURE_TIERS * l + 2] += pressure[i];
+    cnt[MSC_PRESSURE_TIERS * l + 2]++;
   }
   free(near);
   out->count = m;
   out->pressure = sum;
-  out->weight = wt;
+  out->cells = cnt;
   return 0;
 }
 
 void msc_fluid_pressures_from_sums(const msc_cluster_sums *sums, msc_cluster_pressure *out) {
-  const double lambda = MSC_NEAR_SOLID_WEIGHT;
+  const double *sum = sums->pressure;
+  const long *cnt = sums->cells;
   for (int l = 0; l < sums->count; l++) {
-    const double *s = sums->pressure + MSC_PRESSURE_TIERS * (size_t)l;
-    const double *w = sums->weight + MSC_PRESSURE_TIERS * (size_t)l;
     out[l].pressure = NAN;
-    out[l].weight = 0.0;
+    out[l].cells = 0;
     out[l].rule = MSC_BULK_NONE;
-    if (w[0] > 0.0) {
-      /* clear cells at weight 1, near-solid ones (tier 1 less tier 0) at lambda: as w[0] -> 0 the mean tends
-       * to tier 1's, so it does not jump when the last clear cell leaves */
-      out[l].weight = w[0] + lambda * (w[1] - w[0]);
-      out[l].pressure = (s[0] + lambda * (s[1] - s[0])) / out[l].weight;
-      out[l].rule = MSC_BULK_STRICT;
-    } else if (w[1] > 0.0) {
-      out[l].weight = w[1];
-      out[l].pressure = s[1] / w[1];
-      out[l].rule = MSC_BULK_NEAR_SOLID;
-    } else if (w[2] > 0.0) {
-      out[l].weight = w[2];
-      out[l].pressure = s[2] / w[2];
-      out[l].rule = MSC_BULK_ALL_CELLS;
-    }
+    for (int t = 0; t < MSC_PRESSURE_TIERS; t++)
+      if (cnt[MSC_PRESSURE_TIERS * l + t] > 0) {
+        out[l].pressure = sum[MSC_PRESSURE_TIERS * l + t] / cnt[MSC_PRESSURE_TIERS * l + t];
+        out[l].cells = cnt[MSC_PRESSURE_TIERS * l + t];
+        out[l].rule = (msc_bulk_rule)(MSC_BULK_STRICT + t);
+        break;
+      }
   }
 }
 

@@ -13,59 +13,24 @@
 extern "C" {
 #endif
 
-/* Bulk thresholds: a cell with phi > MSC_BULK_LIQUID_PHI (liquid) or phi < MSC_BULK_GAS_PHI (gas) is a bulk
- * cell, and one at least MSC_BULK_SOLID_CLEARANCE cells (Chebyshev distance) from any solid cell is clear of
- * solids, so neither the diffuse interface nor the wetting layer biases the mean pressures
- * (docs/observables.md "Suction"). */
+/* Bulk thresholds: pressures are averaged over cells with phi > MSC_BULK_LIQUID_PHI (liquid) or
+ * phi < MSC_BULK_GAS_PHI (gas) that lie at least MSC_BULK_SOLID_CLEARANCE cells (Chebyshev distance) from any
+ * solid cell, so neither the diffuse interface nor the wetting layer biases them. */
 #define MSC_BULK_LIQUID_PHI 0.95
 #define MSC_BULK_GAS_PHI 0.05
 #define MSC_BULK_SOLID_CLEARANCE 2
-/* Exponent k of the bulk weight (msc_bulk_weight): large, so that a body with bulk cells reads them and its
- * interface little (k = 8 moved the suction of the 16-cells-per-radius doublet by -4.7 %, 32 by -0.9 %:
- * docs/observables.md "Suction"); finite, so that a body without bulk cells still has weight in its cells
- * nearest bulk. */
-#define MSC_BULK_WEIGHT_POWER 32
-/* Weight of a cell within the clearance of a solid relative to a cell clear of solids (the near-solid cells
- * of a cluster count only this share while it has weight clear of solids): small, so that the wetting layer
- * biases a cluster's mean little; non-zero, so that the mean moves continuously from the clear cells' to all
- * cells' as the last clear cell's weight goes to zero. */
-#define MSC_NEAR_SOLID_WEIGHT 0.01
 
 /* The per-cell rules of the cluster pressures, shared by the host sums (msc_fluid_cluster_sums) and the
- * CUDA backend's (engine/cuda/clusters.cu), so both classify and weight every cell alike. */
+ * CUDA backend's (engine/cuda/clusters.cu), so both classify every cell alike. */
 #ifdef __CUDACC__
 #define MSC_HOST_DEVICE __host__ __device__ static inline
 #else
 #define MSC_HOST_DEVICE static inline
 #endif
 
-/* How much a cell of the phase counts in its cluster's mean pressure: 0 at phi = 1/2, 1 from the bulk
- * threshold on, and in between w(t) = (k + 1) t^k - k t^(k + 1) of t = (phi - 1/2) / (MSC_BULK_LIQUID_PHI -
- * 1/2) (liquid; mirrored for gas), which rises monotonically with zero slope at both ends: a cell entering
- * the cluster at phi = 1/2 or crossing the bulk threshold moves the mean continuously (docs/observables.md
- * "Suction"). 0 for NaN. */
-MSC_HOST_DEVICE double msc_bulk_weight(double phi, bool liquid) {
-  const double t =
-      liquid ? (phi - 0.5) / (MSC_BULK_LIQUID_PHI - 0.5) : (0.5 - phi) / (0.5 - MSC_BULK_GAS_PHI);
-  if (!(t > 0.0)) return 0.0;
-  if (t >= 1.0) return 1.0;
-  double tk = 1.0;
-  for (int i = 0; i < MSC_BULK_WEIGHT_POWER; i++) tk *= t;
-  return tk * ((MSC_BULK_WEIGHT_POWER + 1) - MSC_BULK_WEIGHT_POWER * t);
-}
-
-/* One cell's share of its cluster's pressure sums (msc_cluster_sums, meniscus/backend.h), added to s and w
- * (MSC_PRESSURE_TIERS entries each): tier 0 the weighted pressure of cells clear of solids, tier 1 of every
- * cell, tier 2 the plain pressure and count of every cell. near: the cell lies within the clearance of a
- * solid (read only where the cell has weight). */
-MSC_HOST_DEVICE void msc_cluster_cell_sums(double phi, double p, bool liquid, bool near, double *s,
-                                           double *w) {
-  const double b = msc_bulk_weight(phi, liquid);
-  if (b > 0.0) {
-    if (!near) s[0] += b * p, w[0] += b;
-    s[1] += b * p, w[1] += b;
-  }
-  s[2] += p, w[2] += 1.0;
+/* a bulk cell of the phase (the tiers 0 and 1) */
+MSC_HOST_DEVICE bool msc_bulk_phi(double phi, bool liquid) {
+  return liquid ? phi > MSC_BULK_LIQUID_PHI : phi < MSC_BULK_GAS_PHI;
 }
 
 /* 1 when a cell with map value solid_code lies within MSC_BULK_SOLID_CLEARANCE cells (Chebyshev distance) of
@@ -100,10 +65,9 @@ MSC_HOST_DEVICE bool msc_near_solid_cell(const uint8_t *map, uint8_t solid_code,
   return false;
 }
 
-/* Which cells a cluster's mean pressure came from: its weighted cells clear of solids, with the near-solid
- * ones at MSC_NEAR_SOLID_WEIGHT (STRICT: some cell clear of solids has weight); its weighted cells, all
- * within the clearance of a solid (NEAR_SOLID); or every cell unweighted (ALL_CELLS: no cell has weight, e.g.
- * a gas cluster of phi = 1/2 cells). */
+/* Which cells a cluster's mean pressure came from: the strict bulk rule above, the bulk phi rule alone (every
+ * bulk cell of the cluster is within the clearance of a solid), or every cell of the cluster (no bulk cell:
+ * clusters thinner than the interface). */
 typedef enum msc_bulk_rule {
   MSC_BULK_NONE = 0,
   MSC_BULK_STRICT,
@@ -113,7 +77,7 @@ typedef enum msc_bulk_rule {
 
 typedef struct msc_cluster_pressure {
   double pressure;    /* mean lattice pressure of the cluster's bulk (NAN when the cluster has no cell) */
-  double weight;      /* sum of the weights averaged (cells for ALL_CELLS) */
+  long cells;         /* cells averaged */
   msc_bulk_rule rule; /* which rule gave them */
 } msc_cluster_pressure;
 
@@ -127,7 +91,7 @@ int msc_fluid_cluster_pressures(const msc_cluster_grid *grid, const double *phi,
 int msc_fluid_cluster_sums(const msc_cluster_grid *grid, const double *phi, const double *pressure,
                            const msc_clusters *clusters, bool liquid, msc_cluster_sums *out, msc_error *err);
 
-/* Each cluster's weighted mean (msc_cluster_pressure's rules; out has sums->count entries). */
+/* Each cluster's mean over the first non-empty tier (out has sums->count entries). */
 void msc_fluid_pressures_from_sums(const msc_cluster_sums *sums, msc_cluster_pressure *out);
 
 /* Suction in lattice pressure units: the volume-weighted average over liquid clusters of

@@ -234,9 +234,8 @@ static void rec_compare(const char *name, const char *what, const rec_obs *g, co
         bad = "spans/faces";
       else if (gc->n_grains_touched[l] != cc->n_grains_touched[l])
         bad = "grains touched";
-      else if (g->pr[k][l].rule != c->pr[k][l].rule ||
-               !(fabs(g->pr[k][l].weight - c->pr[k][l].weight) <= TOL * fmax(1.0, c->pr[k][l].weight)))
-        bad = "pressure rule/weight";
+      else if (g->pr[k][l].rule != c->pr[k][l].rule || g->pr[k][l].cells != c->pr[k][l].cells)
+        bad = "pressure rule/cells";
       else if (!(dp <= TOL * p_scale))
         bad = "cluster pressure";
     }

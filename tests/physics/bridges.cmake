@@ -16,8 +16,8 @@ msc_test(NAME physics_bridge_doublet LABELS physics SOURCES ${CMAKE_CURRENT_LIST
 target_include_directories(physics_bridge_doublet PRIVATE ${CMAKE_CURRENT_LIST_DIR})
 target_compile_definitions(physics_bridge_doublet PRIVATE BRIDGE_TOL_F=0.05 BRIDGE_TOL_S=-1 BRIDGE_TOL_SPLIT=0.15)
 # The suction (and again force and split) of the doublet at theta = 20 deg, where the suction is well away from
-# zero (s R / sigma = 1.55; at theta = 40 it is -0.016 and only printed). 15 %: measured -9.9 % at 16 cells per
-# radius (-9.0 % before the continuous pressure read of 2026-12-25, docs/observables.md "Suction") (sweep in bench/RESULTS.md; the cause of the former failure was the volume the oracle was given,
+# zero (s R / sigma = 1.55; at theta = 40 it is -0.016 and only printed). 15 %: measured -9.0 % at 16 cells per
+# radius (sweep in bench/RESULTS.md; the cause of the former failure was the volume the oracle was given,
 # see bridges_doublet.c).
 add_test(NAME physics_bridge_doublet_suction COMMAND physics_bridge_doublet 16 1.6 20 0.2 12000 0.05 0.15 0.15)
 set_tests_properties(physics_bridge_doublet_suction PROPERTIES LABELS "physics" TIMEOUT 900)
@@ -34,8 +34,8 @@ target_include_directories(yl_oracle PRIVATE ${CMAKE_CURRENT_LIST_DIR}/oracle ${
 target_link_libraries(yl_oracle PRIVATE m)
 # At 12 cells per radius (the full doublet, 58 x 30 x 30 cells, 8250-9250 steps: 208 s at load 5, 27 min at
 # load 12): force within 10 % (measured -3.8 % here; -8.8 % for the octant at 12 in the sweep), split 20 % of
-# |F| (measured -16.8 / +13.1 %), suction 50 % (measured -12.7 % with the continuous pressure read of 2026-12-25; -43 % before, when the
-# neck, about W wide at 12 cells per radius, had no bulk cell and its mean over interface cells read low; this bound only catches a wrong sign or scale, the
+# |F| (measured -16.8 / +13.1 %), suction 50 % (measured -43 %: at 12 cells per radius the bridge's neck is
+# about W wide and the suction is 41-43 % low on both paths; this bound only catches a wrong sign or scale, the
 # 15 % suction check is physics_bridge_doublet_suction at 16 cells per radius, too slow here for the full box).
 msc_script_test(NAME physics_bridge_doublet_product LABELS physics TIMEOUT 2400
                 COMMAND ${MSC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/bridge_product.py --cli $<TARGET_FILE:meniscus>

@@ -8,15 +8,14 @@
  * -8.3 ... -8.8 % at 12, -3.4 ... -4.4 % at 16 and -3.6 % at 24 cells per radius (theta 20) for V = 0.2 R^3:
  * 8 is too coarse to test anything, 12 has a neck about W wide, 16 meets the 5 % aim and fits the CI time
  * budget thanks to the octant. Tolerances: total force 5 % (the aim); the suction/tension split, each part's
- * error relative to |F|: 15 % (measured -12.8 % / +8.5 % at theta 20); suction 15 % (measured -9.9 % at theta
- * 20 with the continuous pressure read of 2026-12-25, -9.0 % before; -15.5 % at theta 0, not a CI case): the
- * suction of this bridge moves about 5 % per degree of contact angle, so 15 % is the DESIGN wetting accuracy
- * of +-3 deg (at 24 cells per radius it is -26 %: an effective angle 4-6 deg too large, owed to the wetting,
- * docs/observables.md). At theta = 40 the suction of this bridge is nearly zero (s R / sigma = -0.016: a
- * small difference of two curvatures), so there it is printed with its error in units of sigma / R, not
- * checked relative to itself (physics_bridge_doublet, TOL_S < 0). Arguments (optional): R GAP THETA VSTAR
- * MAX_STEPS TOL_F TOL_S TOL_SPLIT (TOL_S < 0: suction not checked). BRIDGE_WIDTH in the environment overrides
- * W.
+ * error relative to |F|: 15 % (measured -12.8 % / +8.5 % at theta 20); suction 15 % (measured -9.0 % at theta
+ * 20, -14.9 % at theta 0): the suction of this bridge moves about 5 % per degree of contact angle, so 15 % is
+ * the DESIGN wetting accuracy of +-3 deg (at 24 cells per radius it is -26 %: an effective angle 4-6 deg too
+ * large, owed to the wetting, docs/observables.md). At theta = 40 the suction of this bridge is nearly zero
+ * (s R / sigma = -0.016: a small difference of two curvatures), so there it is printed with its error in
+ * units of sigma / R, not checked relative to itself (physics_bridge_doublet, TOL_S < 0). Arguments
+ * (optional): R GAP THETA VSTAR MAX_STEPS TOL_F TOL_S TOL_SPLIT (TOL_S < 0: suction not checked).
+ * BRIDGE_WIDTH in the environment overrides W.
  */
 #include <math.h>
 #include <stdio.h>

@@ -1,15 +1,14 @@
 /* The clusters' pressure sums behind the suction (engine/observe/fluid_observables.c): the reduced path a
  * backend's cluster_sums op feeds (msc_fluid_suction_from_sums) must give the host path's cluster pressures
- * and suction. The device's per-cell rule (engine/cuda/clusters.cu: msc_cluster_cell_sums and
- * msc_near_solid_cell, a cube scan around each cell instead of the host's separable dilation of the solid
- * map) is replayed here on the CPU:
+ * and suction. The device's per-cell rule (engine/cuda/clusters.cu: msc_bulk_phi and msc_near_solid_cell, a
+ * cube scan around each cell instead of the host's separable dilation of the solid map) is replayed here on
+ * the CPU:
  *   - in scan order it must give the host sums bit for bit (same cells in each tier, same additions);
  *   - in reverse order (another summation order, as the device's atomics) the mean pressures within
  *     SUM_ORDER_TOL of the pressure scale: n eps ~ 1e-12 for the ~8e3 cells of a cluster here.
- * The scene has a bulk blob and a sheet thinner than the interface (no bulk cell; weighted cells clear of
- * solids: rule STRICT), a film on a grain (every cell within the clearance of the solid: NEAR_SOLID), and a
- * grain across the periodic x face, so the cube scan's wrap is exercised; z is a wall axis (no wrap). The
- * rule ALL_CELLS (no cell with weight) cannot arise for a liquid cluster (every cell has phi > 1/2). */
+ * The scene has a cluster of each tier: a bulk blob (strict bulk), a film on a grain (bulk cells, all within
+ * the clearance of the solid), a sheet thinner than the interface (no bulk cell), and a grain across the
+ * periodic x face, so the cube scan's wrap is exercised; z is a wall axis (no wrap). */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -43,18 +42,21 @@ static int replay_sums(const msc_cluster_grid *g, const double *phi, const doubl
   const int per[3] = {g->periodic[0], g->periodic[1], g->periodic[2]};
   out->count = cl->count;
   out->pressure = calloc((size_t)(cl->count + 1) * MSC_PRESSURE_TIERS, sizeof *out->pressure);
-  out->weight = calloc((size_t)(cl->count + 1) * MSC_PRESSURE_TIERS, sizeof *out->weight);
-  if (!out->pressure || !out->weight) return -1;
+  out->cells = calloc((size_t)(cl->count + 1) * MSC_PRESSURE_TIERS, sizeof *out->cells);
+  if (!out->pressure || !out->cells) return -1;
   for (size_t k = 0; k < n; k++) {
     const size_t i = reverse ? n - 1 - k : k;
     const int32_t l = cl->label[i];
     if (l < 0) continue;
     const int x = (int)(i % (size_t)g->n[0]), y = (int)(i / (size_t)g->n[0] % (size_t)g->n[1]),
               z = (int)(i / ((size_t)g->n[0] * g->n[1]));
-    const bool near =
-        msc_bulk_weight(phi[i], liquid) > 0.0 && msc_near_solid_cell(g->solid, 1, g->n, per, x, y, z);
-    msc_cluster_cell_sums(phi[i], p[i], liquid, near, out->pressure + MSC_PRESSURE_TIERS * (size_t)l,
-                          out->weight + MSC_PRESSURE_TIERS * (size_t)l);
+    const bool bulk = msc_bulk_phi(phi[i], liquid);
+    const bool near = bulk && msc_near_solid_cell(g->solid, 1, g->n, per, x, y, z);
+    double *s = out->pressure + MSC_PRESSURE_TIERS * (size_t)l;
+    long *c = out->cells + MSC_PRESSURE_TIERS * (size_t)l;
+    if (bulk && !near) s[0] += p[i], c[0]++;
+    if (bulk) s[1] += p[i], c[1]++;
+    s[2] += p[i], c[2]++;
   }
   return 0;
 }
@@ -117,21 +119,20 @@ int main(void) {
     msc_fluid_pressures_from_sums(&rev[k], from);
     int same_fwd = host[k].count == fwd[k].count;
     for (int t = 0; same_fwd && t < MSC_PRESSURE_TIERS * c->count; t++)
-      same_fwd = host[k].weight[t] == fwd[k].weight[t] && host[k].pressure[t] == fwd[k].pressure[t];
+      same_fwd = host[k].cells[t] == fwd[k].cells[t] && host[k].pressure[t] == fwd[k].pressure[t];
     CHECK(same_fwd, "%s: the cube rule in scan order differs from the host sums", liquid ? "liquid" : "gas");
     for (int l = 0; l < c->count; l++) {
       const double rel = fabs(from[l].pressure - ref[l].pressure) / (1.0 / 3.0);
-      const double dw = fabs(from[l].weight - ref[l].weight) / fmax(1.0, ref[l].weight);
-      printf("%s cluster %d: volume %.0f, rule %d over weight %.6f, p %.15f, reverse-order rel %.2e\n",
-             liquid ? "liquid" : "gas", l, c->volume[l], (int)ref[l].rule, ref[l].weight, ref[l].pressure,
+      printf("%s cluster %d: volume %.0f, rule %d over %ld cells, p %.15f, reverse-order rel %.2e\n",
+             liquid ? "liquid" : "gas", l, c->volume[l], (int)ref[l].rule, ref[l].cells, ref[l].pressure,
              rel);
-      CHECK(from[l].rule == ref[l].rule && dw <= SUM_ORDER_TOL, "cluster %d: rule/weight (rel %.2e)", l, dw);
+      CHECK(from[l].rule == ref[l].rule && from[l].cells == ref[l].cells, "cluster %d: rule/cells", l);
       CHECK(rel <= SUM_ORDER_TOL, "cluster %d: reverse-order mean off by %.2e of the pressure", l, rel);
       if (liquid) rules_seen |= 1 << ref[l].rule;
     }
     free(ref), free(from);
   }
-  const int want_rules = 1 << MSC_BULK_STRICT | 1 << MSC_BULK_NEAR_SOLID;
+  const int want_rules = 1 << MSC_BULK_STRICT | 1 << MSC_BULK_NEAR_SOLID | 1 << MSC_BULK_ALL_CELLS;
   CHECK(rules_seen == want_rules, "liquid clusters cover every tier (seen mask %#x, want %#x)", rules_seen,
         want_rules);
 

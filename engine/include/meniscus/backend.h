@@ -92,16 +92,15 @@ typedef struct msc_backend msc_backend; /* opaque, owned by the implementation *
 struct msc_dem;                         /* meniscus/dem.h (attach_dem) */
 
 /* The pressure sums of one phase's clusters from which the suction is evaluated on the host
- * (engine/observe/fluid_observables.h, msc_fluid_cluster_sums, msc_cluster_cell_sums): for cluster l and tier
- * t = 0 (cells clear of solids), 1 (every cell), each cell weighted by its bulk weight, and 2 (every cell,
- * unweighted), pressure[MSC_PRESSURE_TIERS * l + t] is the sum of weight times lattice pressure over the
- * tier's cells and weight[...] the sum of their weights (tier 2: their number). Arrays malloc'ed, count
+ * (engine/observe/fluid_observables.h, msc_fluid_cluster_sums): for cluster l and tier t = 0 (bulk phi and
+ * clear of solids), 1 (bulk phi), 2 (every cell of the cluster), pressure[MSC_PRESSURE_TIERS * l + t] is the
+ * sum of the lattice pressure over the tier's cells and cells[...] their number. Arrays malloc'ed, count
  * entries of MSC_PRESSURE_TIERS; free with msc_cluster_sums_free. */
 #define MSC_PRESSURE_TIERS 3
 typedef struct msc_cluster_sums {
   int count; /* clusters */
   double *pressure;
-  double *weight;
+  long *cells;
 } msc_cluster_sums;
 void msc_cluster_sums_free(msc_cluster_sums *s);
 
