@@ -210,7 +210,10 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
     const char *split = getenv("MSC_CU_SWEEP_SPLIT"), *minb = getenv("MSC_CU_SWEEP_MINB");
     const char *mask_in = getenv("MSC_CU_SWEEP_MASK_IN");
     b->sweep_split = split && atoi(split) == 1;
-    b->sweep_mask_interior = mask_in && atoi(mask_in) == 1; /* off until a GPU run compares it with the CPU */
+    /* on: 553/553 CPU = GPU comparisons and +22 / +39 / +40 % GLUPS with grains at 128^3 / 256^3 / 512^3
+     * (NVIDIA H200, session 8, bench/RESULTS.md); MSC_CU_SWEEP_MASK_IN=0 gives the wrapped path of session 7
+     */
+    b->sweep_mask_interior = !mask_in || atoi(mask_in) != 0;
     b->sweep_minb = minb ? atoi(minb) : 1;
   }
   /* one copy of each set (AA pattern; msc_cuda_set_streaming selects A/B), except with moving solids: their
