@@ -3,12 +3,11 @@
 #   bench/gpu_sweep_variants.sh [BUNDLE_DIR]
 # BUNDLE_DIR (default .gpu) holds gpu_bench, gpu_sanity and gpu_cpu_equivalence from /work/shared/tools/gpu-bundle
 # (docs/cuda.md "Running on a GPU machine"). Runs gpu_sanity alone on the card, then
-# `gpu_bench --only-grains --no-variants` with MSC_CU_SWEEP_MASK_IN=0 (the wrapped boundary path of session 7),
-# =1 (the offset-indexed boundary path of session 8, off by default until measured), =1 with MSC_CU_SWEEP_SPLIT=1, and =1 with MSC_CU_SWEEP_MINB=6 (docs/cuda.md
-# "Where the time goes"), then the full bench into $OUT/RESULTS-gpu.md and gpu_cpu_equivalence in the time left.
+# `gpu_bench --only-grains --no-variants` with MSC_CU_SWEEP_MASK_IN=0 (the wrapped boundary path of session 7)
+# and =1 (the offset-indexed boundary path, the default since session 8; docs/cuda.md "Where the time goes"),
+# then the full bench into $OUT/RESULTS-gpu.md and gpu_cpu_equivalence in the time left.
 # Logs in $OUT (default $TMPDIR/meniscus-gpu-out). Environment: MSC_COMMIT (for the table), CALL_S (the whole
-# run's budget in seconds, default 480), SIZES (default 128,256,512), FULL=0 (skip the full bench), MINB=0 (skip
-# the register-cap variant).
+# run's budget in seconds, default 480), SIZES (default 128,256,512), FULL=0 (skip the full bench).
 case "${1:-}" in -h | --help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 set -u
 t0=$SECONDS
@@ -32,8 +31,6 @@ run_variant() { # NAME SIZES ENV...
 sizes=${SIZES:-128,256,512}
 run_variant wrapped "$sizes" MSC_CU_SWEEP_MASK_IN=0
 run_variant mask_interior "$sizes" MSC_CU_SWEEP_MASK_IN=1
-run_variant mask_interior_split "$sizes" MSC_CU_SWEEP_MASK_IN=1 MSC_CU_SWEEP_SPLIT=1
-[ "${MINB:-1}" = 0 ] || run_variant mask_interior_minb6 128,256 MSC_CU_SWEEP_MASK_IN=1 MSC_CU_SWEEP_MINB=6
 if [ "${FULL:-1}" != 0 ]; then
   echo "=== full bench (default settings) at $((SECONDS - t0)) s"
   timeout 200 "$b/gpu_bench" --markdown "$out/RESULTS-gpu.md" --commit "$commit" >"$out/bench-full.txt" 2>&1
@@ -41,8 +38,8 @@ if [ "${FULL:-1}" != 0 ]; then
   grep -E '^ *(128|256|512|640)\^3|copy' "$out/bench-full.txt" | head -20
 fi
 left=$((${CALL_S:-480} - (SECONDS - t0)))
-echo "=== equivalence (MSC_CU_SWEEP_MASK_IN=1) at $((SECONDS - t0)) s, $left s left"
-MSC_CU_SWEEP_MASK_IN=1 timeout $((left > 40 ? left - 20 : 20)) "$b/gpu_cpu_equivalence" >"$out/equivalence.txt" 2>&1
+echo "=== equivalence at $((SECONDS - t0)) s, $left s left"
+timeout $((left > 40 ? left - 20 : 20)) "$b/gpu_cpu_equivalence" >"$out/equivalence.txt" 2>&1
 echo "rc $? (124: cut by the time limit)"
 echo "ok $(grep -c ' ok' "$out/equivalence.txt") FAIL $(grep -c FAIL "$out/equivalence.txt")"
 grep FAIL "$out/equivalence.txt" | head

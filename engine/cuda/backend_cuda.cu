@@ -204,17 +204,12 @@ static int cu_create(const msc_lattice_params *lat, const msc_plan *plan, int de
   b->two_phase = two;
   b->rho_ref = lat->rho_liquid_lat;
   b->block_y = 4; /* 32 x 4 tiles: measured faster than rows of 128 (bench/RESULTS.md, 2026-12-12) */
-  /* the in-place sweep with solids (inplace.cu): split or not, and its register cap; environment knobs of the
-   * bench until the measurement decides (docs/cuda.md, session 8) */
+  /* the in-place sweep with solids (inplace.cu): the offset-indexed boundary path, on: 553/553 CPU = GPU
+   * comparisons and +22 / +39 / +40 % GLUPS with grains at 128^3 / 256^3 / 512^3 (NVIDIA H200, session 8,
+   * bench/RESULTS.md); MSC_CU_SWEEP_MASK_IN=0 gives the wrapped path of session 7, for the bench */
   {
-    const char *split = getenv("MSC_CU_SWEEP_SPLIT"), *minb = getenv("MSC_CU_SWEEP_MINB");
     const char *mask_in = getenv("MSC_CU_SWEEP_MASK_IN");
-    b->sweep_split = split && atoi(split) == 1;
-    /* on: 553/553 CPU = GPU comparisons and +22 / +39 / +40 % GLUPS with grains at 128^3 / 256^3 / 512^3
-     * (NVIDIA H200, session 8, bench/RESULTS.md); MSC_CU_SWEEP_MASK_IN=0 gives the wrapped path of session 7
-     */
     b->sweep_mask_interior = !mask_in || atoi(mask_in) != 0;
-    b->sweep_minb = minb ? atoi(minb) : 1;
   }
   /* one copy of each set (AA pattern; msc_cuda_set_streaming selects A/B), except with moving solids: their
    * set_solids every step would cost the swaps to the CPU's layout and back (2-4 population passes) each

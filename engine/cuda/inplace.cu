@@ -39,15 +39,9 @@ MSC_DEV void cell_update_aa(const msc_cu_view &v, size_t c, int x, int y, int z)
   }
 }
 
-/* the warp-uniform choice of path of sweep_kernel (collide_hydro.cu). PART: CU_SWEEP_BOTH runs either path in
- * one kernel; with solids, CU_SWEEP_FAST and CU_SWEEP_SLOW split the warps over two launches (each cell is
- * still updated once: AA cells read and write only their own slots, so the order of the two does not matter),
- * so that the bulk warps run with the fast path's registers and occupancy instead of the boundary path's.
- * MINB: the minimum resident blocks per SM asked of the compiler (1: no register cap). */
-enum { CU_SWEEP_BOTH = 0, CU_SWEEP_FAST = 1, CU_SWEEP_SLOW = 2 };
-
-template <int Q, int QP, bool SOLIDS, bool LINK, int LAYOUT, int PART = CU_SWEEP_BOTH, int MINB = 1>
-__global__ void __launch_bounds__(128, MINB) sweep_aa_kernel(msc_cu_view v) {
+/* the warp-uniform choice of path of sweep_kernel (collide_hydro.cu) */
+template <int Q, int QP, bool SOLIDS, bool LINK, int LAYOUT>
+__global__ void __launch_bounds__(128) sweep_aa_kernel(msc_cu_view v) {
   int x, y, z;
   size_t c = 0;
   const bool in = cu_cell_of_thread(v, &x, &y, &z, &c);
@@ -59,36 +53,12 @@ __global__ void __launch_bounds__(128, MINB) sweep_aa_kernel(msc_cu_view v) {
   /* a warp next to a grain but away from the faces reads the link mask without wrapping indices */
   const bool warp_interior = SOLIDS && __all_sync(0xffffffffu, interior);
   if (!in || kc == MSC_CELL_SOLID) return;
-  if (warp_fast) {
-    if constexpr (PART != CU_SWEEP_SLOW) cell_update_aa<Q, QP, LINK, CU_PULL_FAST, LAYOUT>(v, c, x, y, z);
-  } else if constexpr (PART != CU_SWEEP_FAST) {
-    if (SOLIDS && warp_interior && v.mask_interior)
-      cell_update_aa<Q, QP, LINK, CU_PULL_MASK_IN, LAYOUT>(v, c, x, y, z);
-    else
-      cell_update_aa<Q, QP, LINK, SOLIDS ? CU_PULL_MASK : CU_PULL_WRAP, LAYOUT>(v, c, x, y, z);
-  }
-}
-
-/* with solids: one kernel, or the fast and slow warps split (b->sweep_split); the minimum blocks per SM of
- * the boundary path (b->sweep_minb) only for the default D3Q19 + D3Q7 without the link force, the bench's
- * case (bench/RESULTS.md, session 8) */
-template <int Q, int QP, bool LINK, int LAYOUT, int MINB>
-static void launch_solids_minb(const msc_cu *b, const msc_cu_view &v, dim3 grid, dim3 bx) {
-  if (b->sweep_split) {
-    sweep_aa_kernel<Q, QP, true, LINK, LAYOUT, CU_SWEEP_FAST><<<grid, bx, 0, b->stream>>>(v);
-    sweep_aa_kernel<Q, QP, true, LINK, LAYOUT, CU_SWEEP_SLOW, MINB><<<grid, bx, 0, b->stream>>>(v);
-  } else {
-    sweep_aa_kernel<Q, QP, true, LINK, LAYOUT, CU_SWEEP_BOTH, MINB><<<grid, bx, 0, b->stream>>>(v);
-  }
-}
-
-template <int Q, int QP, bool LINK, int LAYOUT>
-static void launch_solids(const msc_cu *b, const msc_cu_view &v, dim3 grid, dim3 bx) {
-  if constexpr (Q == 19 && QP == 7 && !LINK) {
-    if (b->sweep_minb == 6) return launch_solids_minb<Q, QP, LINK, LAYOUT, 6>(b, v, grid, bx);
-    if (b->sweep_minb == 8) return launch_solids_minb<Q, QP, LINK, LAYOUT, 8>(b, v, grid, bx);
-  }
-  launch_solids_minb<Q, QP, LINK, LAYOUT, 1>(b, v, grid, bx);
+  if (warp_fast)
+    cell_update_aa<Q, QP, LINK, CU_PULL_FAST, LAYOUT>(v, c, x, y, z);
+  else if (SOLIDS && warp_interior && v.mask_interior)
+    cell_update_aa<Q, QP, LINK, CU_PULL_MASK_IN, LAYOUT>(v, c, x, y, z);
+  else
+    cell_update_aa<Q, QP, LINK, SOLIDS ? CU_PULL_MASK : CU_PULL_WRAP, LAYOUT>(v, c, x, y, z);
 }
 
 template <int Q, int QP, int LAYOUT> static void launch_layout(const msc_cu *b, const msc_cu_view &v) {
@@ -97,9 +67,9 @@ template <int Q, int QP, int LAYOUT> static void launch_layout(const msc_cu *b, 
   const bool link = QP != 0 && v.k.link_force;
   if (b->kind) {
     if (link)
-      launch_solids<Q, QP, QP != 0, LAYOUT>(b, v, grid, bx);
+      sweep_aa_kernel<Q, QP, true, QP != 0, LAYOUT><<<grid, bx, 0, b->stream>>>(v);
     else
-      launch_solids<Q, QP, false, LAYOUT>(b, v, grid, bx);
+      sweep_aa_kernel<Q, QP, true, false, LAYOUT><<<grid, bx, 0, b->stream>>>(v);
   } else {
     if (link)
       sweep_aa_kernel<Q, QP, false, QP != 0, LAYOUT><<<grid, bx, 0, b->stream>>>(v);
